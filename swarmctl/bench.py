@@ -1,0 +1,143 @@
+"""``swarmctl bench``: run the planners headless on missions and print the paper's tables.
+
+``swarmctl bench --suite paper --runs 20 --seed 0`` reproduces Tables 1-2 on the bundled paper
+analogues; ``swarmctl bench MISSION.yaml ...`` does the same on any missions. Outputs: Markdown
+tables on stdout, ``--json`` summary, ``--csv`` one row per run, ``--figures`` coverage PNGs.
+The document format is in ``docs/bench.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import IO
+
+from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
+from swarmctl.errors import UserError
+from swarmctl.planning.registry import ALGORITHMS
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("missions", nargs="*", type=Path, metavar="MISSION.yaml")
+    parser.add_argument("--suite", help="a bundled mission suite instead of files (paper)")
+    parser.add_argument("--runs", type=int, default=20, help="runs per mission and algorithm")
+    parser.add_argument("--seed", type=int, default=0, help="seed of run 0; run r uses seed+r")
+    parser.add_argument(
+        "--algorithms", help=f"comma-separated planners (default all: {','.join(ALGORITHMS)})"
+    )
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
+    parser.add_argument("--max-steps", type=int, help="override every mission's step limit")
+    parser.add_argument("--json", type=Path, metavar="F", help="write the summary document")
+    parser.add_argument("--csv", type=Path, metavar="F", help="write one row per run")
+    parser.add_argument("--figures", type=Path, metavar="DIR", help="write coverage PNGs")
+
+
+def _algorithms(text: str | None) -> tuple[str, ...]:
+    if text is None:
+        return tuple(ALGORITHMS)
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    unknown = [n for n in names if n not in ALGORITHMS]
+    if unknown or not names:
+        raise UserError(
+            f"--algorithms: unknown algorithm {unknown[0] if unknown else text!r} "
+            f"(known: {', '.join(ALGORITHMS)})"
+        )
+    return tuple(dict.fromkeys(names))
+
+
+def config_from_args(args: argparse.Namespace) -> BenchConfig:
+    """Validate the flags into a :class:`BenchConfig`; every mistake is a one-line UserError."""
+    if args.suite and args.missions:
+        raise UserError("give either --suite or mission files, not both")
+    if not args.suite and not args.missions:
+        raise UserError("no missions: give MISSION.yaml files or --suite paper")
+    for flag, value in (
+        ("--runs", args.runs),
+        ("--jobs", args.jobs),
+        ("--max-steps", args.max_steps),
+    ):
+        if value is not None and value < 1:
+            raise UserError(f"{flag}: must be at least 1, got {value}")
+    if args.suite:
+        missions = tuple(suite_missions(args.suite))
+    else:
+        for path in args.missions:
+            if not path.is_file():
+                raise UserError(f"{path}: no such mission file")
+        missions = tuple(args.missions)
+    for flag, path in (("--json", args.json), ("--csv", args.csv)):
+        if path is not None and not path.resolve().parent.is_dir():
+            raise UserError(f"{flag}: directory of {path} does not exist")
+    return BenchConfig(
+        missions=missions,
+        algorithms=_algorithms(args.algorithms),
+        runs=args.runs,
+        seed=args.seed,
+        jobs=args.jobs,
+        max_steps=args.max_steps,
+    )
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The command that reproduces this run (output flags left out), for the JSON record."""
+    words = ["swarmctl", "bench"]
+    words += ["--suite", args.suite] if args.suite else [str(p) for p in args.missions]
+    words += ["--runs", str(args.runs), "--seed", str(args.seed)]
+    if args.algorithms:
+        words += ["--algorithms", args.algorithms]
+    if args.max_steps:
+        words += ["--max-steps", str(args.max_steps)]
+    return shlex.join(words)
+
+
+class Progress:
+    """A progress bar on a TTY; otherwise one line per ~10 % (logs stay readable)."""
+
+    def __init__(self, stream: IO[str], width: int = 30) -> None:
+        self.stream = stream
+        self.width = width
+        self.tty = stream.isatty()
+        self.t0 = time.perf_counter()
+        self._decile = -1
+
+    def __call__(self, done: int, total: int) -> None:
+        frac = done / total if total else 1.0
+        elapsed = time.perf_counter() - self.t0
+        if self.tty:
+            filled = round(frac * self.width)
+            bar = "#" * filled + "." * (self.width - filled)
+            self.stream.write(f"\r[{bar}] {frac:4.0%} {done}/{total} runs {elapsed:.0f}s")
+            if done >= total:
+                self.stream.write("\n")
+        elif int(frac * 10) > self._decile:
+            self._decile = int(frac * 10)
+            self.stream.write(f"bench: {frac:.0%} ({done}/{total} runs, {elapsed:.0f}s)\n")
+        self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from swarmctl.benchout import markdown_tables, summary_doc, write_csv
+
+    config = config_from_args(args)
+    result = run_bench(config, progress=Progress(sys.stderr))
+    doc = summary_doc(result, command=command_line(args))
+    sys.stdout.write(markdown_tables(doc))
+    if args.json:
+        args.json.write_text(json.dumps(doc, indent=1) + "\n")
+    if args.csv:
+        write_csv(result, args.csv)
+    if args.figures:
+        from swarmctl.benchfig import write_figures
+
+        write_figures(result, args.figures)
+    print(
+        f"bench: {len(result.scenarios)} missions x {len(config.algorithms)} algorithms x "
+        f"{config.runs} runs in {result.wall_time_s:.1f}s with {config.jobs} jobs",
+        file=sys.stderr,
+    )
+    return 0

@@ -1,0 +1,66 @@
+"""Coverage-versus-step figures (the paper's Fig. 5-6): one PNG per scenario.
+
+Each algorithm is one line: the mean explored cells after each joint step over the runs, with a
+95 % t-interval band. A run that ended early keeps its final value, as in the tables.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns  # noqa: E402
+from swarmctl.stats import mean_ci95  # noqa: E402
+
+
+def _padded(records: list[RunRecord]) -> np.ndarray:
+    """(runs, steps) explored cells, each curve held at its final value to the longest run."""
+    length = max(len(r.explored_curve) for r in records)
+    out = np.empty((len(records), length), dtype=float)
+    for i, r in enumerate(records):
+        c = r.explored_curve
+        out[i, : len(c)] = c
+        out[i, len(c) :] = c[-1]
+    return out
+
+
+def coverage_figure(scenario: ScenarioRuns, algorithms: tuple[str, ...], path: Path) -> None:
+    """Write one scenario's coverage-vs-step PNG to ``path``."""
+    fig, ax = plt.subplots(figsize=(7.0, 4.5), dpi=110)
+    try:
+        for alg in algorithms:
+            records = scenario.by_algorithm(alg)
+            if not records:
+                continue
+            mean, half = mean_ci95(_padded(records))
+            steps = np.arange(len(mean))
+            (line,) = ax.plot(steps, mean, label=alg, linewidth=1.4)
+            ax.fill_between(steps, mean - half, mean + half, color=line.get_color(), alpha=0.2)
+        reachable = max(r.reachable_cells for r in scenario.records)
+        ax.axhline(reachable, color="grey", linestyle=":", linewidth=1, label="reachable cells")
+        ax.set_xlabel("joint step")
+        ax.set_ylabel("explored cells")
+        runs = len(scenario.records) // max(1, len(algorithms))
+        ax.set_title(f"{scenario.name}: {scenario.agents} UAV(s), mean and 95 % CI of {runs} runs")
+        ax.legend(fontsize=8, loc="lower right")
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+
+
+def write_figures(result: BenchResult, directory: Path) -> list[Path]:
+    """One ``coverage-<scenario>.png`` per scenario in ``directory``; returns the paths."""
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for sc in result.scenarios:
+        path = directory / f"coverage-{sc.name}.png"
+        coverage_figure(sc, result.config.algorithms, path)
+        paths.append(path)
+    return paths

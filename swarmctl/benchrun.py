@@ -1,0 +1,250 @@
+"""Run planners headless on missions, many times, in a process pool.
+
+Run ``r`` of a scenario uses seed ``seed + r`` and results are put back in (scenario,
+algorithm, run) order, so the numbers do not depend on the number of worker processes or on
+which finished first. Work goes to the pool in chunks of runs of one mission and algorithm: a
+worker loads each mission file once and sends back a compact :class:`RunRecord` per run
+(the coverage curve as an int32 array, no trace).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from swarmctl.errors import UserError
+from swarmctl.mission import Mission, load_mission
+from swarmctl.planning.oracle import lower_bounds
+from swarmctl.simulate import run_mission
+
+#: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
+SINGLE_AGENT_MARKS: tuple[int, int] = (50, 100)
+MULTI_AGENT_MARKS: tuple[int, int] = (100, 200)
+#: Chunks per worker: enough to balance uneven runs, few enough to keep pickling small.
+_CHUNKS_PER_JOB = 4
+
+ProgressFn = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What to run.
+
+    Attributes:
+        missions: mission files, in table order.
+        algorithms: planner names (``swarmctl.planning.registry.ALGORITHMS``).
+        runs: repetitions per mission and algorithm; run ``r`` uses seed ``seed + r``.
+        seed: seed of run 0.
+        jobs: worker processes (1 runs everything in this process).
+        max_steps: overrides each mission's ``limits.max_steps`` when set.
+    """
+
+    missions: tuple[Path, ...]
+    algorithms: tuple[str, ...]
+    runs: int = 20
+    seed: int = 0
+    jobs: int = 1
+    max_steps: int | None = None
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """The outcome of one run, as small as the statistics and figures need.
+
+    Step counts are joint steps; ``None`` means the run did not reach that point.
+    """
+
+    algorithm: str
+    run: int
+    seed: int
+    steps: int
+    steps_to_first_victim: int | None
+    steps_to_all_victims: int | None
+    steps_to_full_map: int | None
+    explored_curve: np.ndarray  # int32, known-free cells after each joint step, [0] = start
+    reachable_cells: int
+    collisions: int
+    revisits: int
+    decisions: int
+    compute_time_s: float
+    mission_time_s: float
+    success: bool
+    done_reason: str
+
+    def explored_at(self, step: int) -> int:
+        """Known-free cells after ``step`` joint steps (the final value if the run ended first)."""
+        return int(self.explored_curve[min(step, len(self.explored_curve) - 1)])
+
+
+@dataclass(frozen=True)
+class LowerBound:
+    """The oracle's lower bounds in joint steps (None where the oracle gives none)."""
+
+    steps_to_all_victims: int | None
+    steps_to_full_map: int | None
+
+
+@dataclass(frozen=True)
+class ScenarioRuns:
+    """All runs of one mission, ordered by algorithm (config order) then run index."""
+
+    name: str
+    path: Path
+    agents: int
+    victims: int
+    max_steps: int
+    step_duration_s: float
+    lower_bound: LowerBound
+    records: tuple[RunRecord, ...]
+
+    @property
+    def explored_marks(self) -> tuple[int, int]:
+        return SINGLE_AGENT_MARKS if self.agents == 1 else MULTI_AGENT_MARKS
+
+    def by_algorithm(self, algorithm: str) -> list[RunRecord]:
+        return [r for r in self.records if r.algorithm == algorithm]
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    config: BenchConfig
+    scenarios: tuple[ScenarioRuns, ...]
+    wall_time_s: float
+
+    @property
+    def decisions(self) -> int:
+        return sum(r.decisions for s in self.scenarios for r in s.records)
+
+
+@lru_cache(maxsize=32)
+def _mission(path: str, max_steps: int | None) -> Mission:
+    """A mission loaded once per process, with the step limit overridden when asked."""
+    mission = load_mission(path)
+    if max_steps is not None:
+        mission = dataclasses.replace(
+            mission, limits=dataclasses.replace(mission.limits, max_steps=max_steps)
+        )
+    return mission
+
+
+def _run_chunk(
+    path: str, max_steps: int | None, algorithm: str, runs: tuple[int, ...], seed0: int
+) -> list[RunRecord]:
+    """Worker entry point: runs ``runs`` of one mission with one algorithm."""
+    mission = _mission(path, max_steps)
+    out = []
+    for run in runs:
+        res = run_mission(mission, algorithm=algorithm, seed=seed0 + run)
+        out.append(
+            RunRecord(
+                algorithm=algorithm,
+                run=run,
+                seed=seed0 + run,
+                steps=res.steps,
+                steps_to_first_victim=res.steps_to_first_victim,
+                steps_to_all_victims=res.steps_to_all_victims,
+                steps_to_full_map=res.steps_to_full_map,
+                explored_curve=np.asarray(res.explored_curve, dtype=np.int32),
+                reachable_cells=res.reachable_cells,
+                collisions=res.collisions,
+                revisits=res.revisits,
+                decisions=res.decisions,
+                compute_time_s=res.compute_time_s,
+                mission_time_s=res.mission_time_s,
+                success=bool(res.success),
+                done_reason=str(res.done_reason),
+            )
+        )
+    return out
+
+
+def _lower_bound(mission: Mission) -> LowerBound:
+    lb = lower_bounds(mission.world, mission.starts, mission.sensor)
+    return LowerBound(lb.steps_to_all_victims, lb.steps_to_full_map)
+
+
+def _chunks(config: BenchConfig) -> list[tuple[int, str, tuple[int, ...]]]:
+    """(mission index, algorithm, runs) pieces, about ``_CHUNKS_PER_JOB`` per worker."""
+    total = len(config.missions) * len(config.algorithms) * config.runs
+    size = max(1, math.ceil(total / (config.jobs * _CHUNKS_PER_JOB)))
+    out = []
+    for m in range(len(config.missions)):
+        for algorithm in config.algorithms:
+            for start in range(0, config.runs, size):
+                out.append((m, algorithm, tuple(range(start, min(start + size, config.runs)))))
+    return out
+
+
+def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchResult:
+    """Run every algorithm ``config.runs`` times on every mission; deterministic per seed."""
+    t0 = time.perf_counter()
+    total = len(config.missions) * len(config.algorithms) * config.runs
+    done = 0
+    results: dict[tuple[int, str], list[RunRecord]] = {}
+
+    def collect(m: int, algorithm: str, records: list[RunRecord]) -> None:
+        nonlocal done
+        results.setdefault((m, algorithm), []).extend(records)
+        done += len(records)
+        if progress is not None:
+            progress(done, total)
+
+    paths = [str(p) for p in config.missions]
+    work = [
+        (m, alg, (paths[m], config.max_steps, alg, runs, config.seed))
+        for m, alg, runs in _chunks(config)
+    ]
+    if config.jobs <= 1:
+        bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
+        for m, algorithm, args in work:
+            collect(m, algorithm, _run_chunk(*args))
+    else:
+        with ProcessPoolExecutor(max_workers=config.jobs) as pool:
+            futures = [(m, alg, pool.submit(_run_chunk, *args)) for m, alg, args in work]
+            # the bounds are computed here while the workers run
+            bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
+            for m, algorithm, future in futures:
+                collect(m, algorithm, future.result())
+    scenarios = []
+    for m, path in enumerate(paths):
+        mission = _mission(path, config.max_steps)
+        records: list[RunRecord] = []
+        for algorithm in config.algorithms:
+            records.extend(sorted(results[(m, algorithm)], key=lambda r: r.run))
+        scenarios.append(
+            ScenarioRuns(
+                name=mission.name,
+                path=Path(path),
+                agents=len(mission.fleet),
+                victims=len(mission.world.victims),
+                max_steps=mission.limits.max_steps,
+                step_duration_s=mission.step_duration_s,
+                lower_bound=bounds[m],
+                records=tuple(records),
+            )
+        )
+    return BenchResult(config, tuple(scenarios), time.perf_counter() - t0)
+
+
+def suite_dir() -> Path:
+    """Where the bundled mission suites live: ``swarmctl/data/missions`` (a link to the
+    repository's ``missions/`` in a checkout, real files in an installed wheel)."""
+    return Path(__file__).resolve().parent / "data" / "missions"
+
+
+def suite_missions(name: str) -> list[Path]:
+    """The mission files of a bundled suite (``paper``), sorted by name."""
+    root = suite_dir()
+    files = sorted((root / name).glob("*.yaml")) if (root / name).is_dir() else []
+    if not files:
+        known = sorted(p.name for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
+        raise UserError(f"--suite: unknown suite {name!r} (known: {', '.join(known) or 'none'})")
+    return files
