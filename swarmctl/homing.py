@@ -1,0 +1,80 @@
+"""Bringing UAVs home along known-free cells, never the autopilot's straight-line RTL.
+
+In a tunnel the straight line home crosses walls, so a UAV that leaves the search (mission done,
+battery low) flies a shortest path on the fleet's **belief** (cells known free) to its start cell,
+one neighbour cell per joint step like the search. Several UAVs homing at once move in order of
+remaining distance and never end a step in a cell another UAV occupies or has claimed, nor swap
+through each other; a UAV that cannot move holds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from swarmctl.grid import ACTIONS, Cell, in_bounds, move_allowed
+from swarmctl.planning.paths import UNREACHABLE, distance_field
+
+
+def home_moves(
+    known_free: np.ndarray,
+    positions: Mapping[str, Cell],
+    homes: Mapping[str, Cell],
+    others: frozenset[Cell] = frozenset(),
+) -> dict[str, Cell]:
+    """Next cell of each homing UAV (its own cell when it holds or is home).
+
+    Args:
+        known_free: bool array, True where the belief knows the cell is free.
+        positions: current cell of every homing UAV.
+        homes: start cell of every homing UAV.
+        others: cells occupied or claimed by UAVs that are not homing (still searching).
+
+    A UAV whose home is not reachable on known-free cells holds (the caller lands it).
+    """
+    fields = {uid: _field(known_free, homes[uid]) for uid in positions}
+    order = sorted(positions, key=lambda uid: (_remaining(fields[uid], positions[uid]), uid))
+    claimed: set[Cell] = set(others) | set(positions.values())
+    moves: dict[str, Cell] = {}
+    blocked = ~known_free
+    for uid in order:
+        here = positions[uid]
+        dist = fields[uid]
+        best = here
+        if _remaining(dist, here) > 0:
+            for dr, dc in ACTIONS[1:]:
+                nxt = (here[0] + dr, here[1] + dc)
+                if not in_bounds(dist.shape, nxt) or dist[nxt] == UNREACHABLE:
+                    continue
+                if nxt in claimed or _swaps(moves, positions, here, nxt):
+                    continue
+                if not move_allowed(blocked, here, nxt):
+                    continue
+                if dist[nxt] < dist[best]:
+                    best = nxt
+        moves[uid] = best
+        if best != here:
+            claimed.discard(here)
+            claimed.add(best)
+    return moves
+
+
+def reachable_home(known_free: np.ndarray, position: Cell, home: Cell) -> bool:
+    """True when ``home`` can be reached from ``position`` over known-free cells."""
+    return _remaining(_field(known_free, home), position) >= 0
+
+
+def _field(known_free: np.ndarray, home: Cell) -> np.ndarray:
+    passable = known_free.copy()
+    passable[home] = True
+    return distance_field(passable, [home])
+
+
+def _remaining(dist: np.ndarray, cell: Cell) -> int:
+    return int(dist[cell]) if in_bounds(dist.shape, cell) else UNREACHABLE
+
+
+def _swaps(moves: Mapping[str, Cell], positions: Mapping[str, Cell], here: Cell, nxt: Cell) -> bool:
+    """True when a UAV already moving from ``nxt`` into ``here`` would pass through this one."""
+    return any(positions[o] == nxt and m == here for o, m in moves.items())
