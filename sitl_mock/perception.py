@@ -69,15 +69,14 @@ class WorldPerception:
     """Builds a vehicle's perception messages from the world's truth.
 
     Args:
-        world: a ``swarmctl.world.World`` (``observe(cell, t_s, sensor)``, ``victims``).
+        world: a ``swarmctl.world.World`` (``observe``, ``victims``, ``cell_size_m``).
         sensor: the mission's sensor model.
-        mission: the mission (its ``cell_size_m`` ties local metres to cells).
     """
 
-    def __init__(self, world: Any, sensor: SensorModel, mission: Any) -> None:
+    def __init__(self, world: Any, sensor: SensorModel) -> None:
         self.world = world
         self.sensor = sensor
-        self.cell_size_m = float(mission.cell_size_m)
+        self.cell_size_m = float(world.cell_size_m)
         self._victim_index = {tuple(v): i for i, v in enumerate(world.victims)}
 
     def cell_of(self, state: VehicleState) -> Cell:
@@ -220,7 +219,7 @@ def install(fleet: Any, config: PerceptionConfig | None = None) -> FleetPercepti
     if mission is None:
         raise ValueError("perception needs a mission (a world to perceive)")
     publisher = FleetPerception(
-        fleet, WorldPerception(mission.world, mission.sensor, mission), config or PerceptionConfig()
+        fleet, WorldPerception(mission.world, mission.sensor), config or PerceptionConfig()
     )
     fleet.on_tick.append(publisher.tick)
     return publisher
