@@ -1,0 +1,113 @@
+"""The truth of one mission: static walls, victims, hazards over time, and what a UAV perceives.
+
+``bench`` and ``sitl_mock`` both ask this class what a UAV sees, so a belief built from bench
+observations equals one built from the MAVLink perception of the mock.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from swarmctl.grid import Cell, in_bounds
+from swarmctl.planning.paths import UNREACHABLE, distance_field
+from swarmctl.sensor import Observation, SensorModel, observed_cells, scan
+from swarmctl.world.hazards import Hazard, HazardSchedule
+
+
+class World:
+    """Walls, victims and hazards of a mission map.
+
+    Args:
+        blocked: static walls (True = blocked); copied and made read-only.
+        victims: victim cells ``(row, col)``.
+        hazards: :class:`~swarmctl.world.hazards.Fire`, ``Smoke`` and ``Collapse`` items.
+        cell_size_m: edge of one cell in metres.
+    """
+
+    def __init__(
+        self,
+        blocked: np.ndarray,
+        victims: Sequence[Cell],
+        hazards: Sequence[Hazard] = (),
+        cell_size_m: float = 2.0,
+    ) -> None:
+        walls = np.array(blocked, dtype=bool, copy=True)
+        if walls.ndim != 2 or 0 in walls.shape:
+            raise ValueError(f"a map must be a non-empty 2-D array, got shape {walls.shape}")
+        if cell_size_m <= 0:
+            raise ValueError(f"cell_size_m must be positive, got {cell_size_m}")
+        walls.setflags(write=False)
+        self.blocked = walls
+        self.shape: tuple[int, int] = (int(walls.shape[0]), int(walls.shape[1]))
+        self.victims: tuple[Cell, ...] = tuple((int(r), int(c)) for r, c in victims)
+        for v in self.victims:
+            if not in_bounds(self.shape, v):
+                raise ValueError(f"victim {v} is outside the {self.shape[0]}x{self.shape[1]} map")
+        self.hazards = HazardSchedule(walls, hazards)
+        self.cell_size_m = float(cell_size_m)
+        self._victim_cells = frozenset(self.victims)
+        self._blocked_by_version: dict[int, np.ndarray] = {}
+        self._observations: dict[tuple[Cell, int, SensorModel, float], Observation] = {}
+
+    def blocked_at(self, t_s: float) -> np.ndarray:
+        """Walls, collapsed and burning cells at ``t_s``: one read-only array per map version."""
+        return self._blocked_version(self.hazards.version_at(t_s))
+
+    def _blocked_version(self, version: int) -> np.ndarray:
+        cached = self._blocked_by_version.get(version)
+        if cached is None:
+            if version == 0 and not self.hazards.version_mask(0).any():
+                cached = self.blocked
+            else:
+                cached = self.blocked | self.hazards.version_mask(version)
+                cached.setflags(write=False)
+            self._blocked_by_version[version] = cached
+        return cached
+
+    def range_scale_at(self, cell: Cell, t_s: float) -> float:
+        """Sensor range factor at ``cell`` (smoke), 1.0 in clear air."""
+        return self.hazards.range_scale_at(cell, t_s)
+
+    def observe(self, cell: Cell, t_s: float, sensor: SensorModel) -> Observation:
+        """What a UAV at ``cell`` perceives at ``t_s``: the range scan on the map of that time
+        (shortened in smoke) and the victims on the scan's free cells.
+
+        Cached per (cell, map version, sensor, range scale); equal calls return the same object.
+        """
+        version = self.hazards.version_at(t_s)
+        scale = self.hazards.range_scale_at(cell, t_s)
+        key = (cell, version, sensor, scale)
+        obs = self._observations.get(key)
+        if obs is None:
+            obs = self._perceive(cell, self._blocked_version(version), sensor, scale)
+            self._observations[key] = obs
+        return obs
+
+    def _perceive(
+        self, cell: Cell, blocked: np.ndarray, sensor: SensorModel, scale: float
+    ) -> Observation:
+        s = scan(blocked, cell, sensor, scale)
+        victims: tuple[Cell, ...] = ()
+        if self._victim_cells:
+            free, _ = observed_cells(cell, s, sensor, self.shape)
+            seen = {(int(r), int(c)) for r, c in free}
+            victims = tuple(v for v in self.victims if v in seen)
+        return Observation(cell=(int(cell[0]), int(cell[1])), scan=s, victims=victims)
+
+    def reachable(self, starts: Sequence[Cell], t_s: float = 0.0) -> np.ndarray:
+        """Cells reachable from any start on the map of ``t_s`` (starts on blocked cells reach
+        nothing)."""
+        return distance_field(~self.blocked_at(t_s), list(starts)) != UNREACHABLE
+
+    def observable_cells(self, starts: Sequence[Cell], sensor: SensorModel) -> np.ndarray:
+        """Free cells the fleet can ever see from the starts at t=0: what "whole map" means.
+
+        A ray enters cells through their faces and stops at the first wall, so every free cell
+        it shows is joined to the UAV by free, edge-adjacent cells; the cells any sensor can see
+        from the reachable cells are therefore exactly the reachable cells, whatever ``sensor``
+        is (a test checks this on the bundled maps).
+        """
+        del sensor  # see docstring: the visible set does not depend on the sensor
+        return self.reachable(starts, 0.0)
