@@ -13,7 +13,7 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -208,11 +208,11 @@ def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchR
             collect(m, algorithm, _run_chunk(*args))
     else:
         with ProcessPoolExecutor(max_workers=config.jobs) as pool:
-            futures = [(m, alg, pool.submit(_run_chunk, *args)) for m, alg, args in work]
+            futures = {pool.submit(_run_chunk, *args): (m, alg) for m, alg, args in work}
             # the bounds are computed here while the workers run
             bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
-            for m, algorithm, future in futures:
-                collect(m, algorithm, future.result())
+            for future in as_completed(futures):
+                collect(*futures[future], future.result())
     scenarios = []
     for m, path in enumerate(paths):
         mission = _mission(path, config.max_steps)
