@@ -1,0 +1,1 @@
+"""One module per planner; :mod:`swarmctl.planning.registry` maps names to them."""

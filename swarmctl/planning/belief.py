@@ -1,0 +1,124 @@
+"""The fleet's shared occupancy belief (the command-centre map of the paper, 5.1).
+
+Built only from :class:`~swarmctl.sensor.Observation` scans, with the same inverse sensor model
+in bench and in fly, so both drivers hold the same map. The latest observation of a cell wins
+(a collapse turns a known-free cell blocked). Which cells a (cell, scan) pair shows is computed
+once and cached, since UAVs revisit cells and bench runs repeat the same scans.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from swarmctl.grid import Cell
+from swarmctl.planning.frontier import BLOCKED, FREE, UNKNOWN, FrontierSet
+from swarmctl.planning.paths import grid_graph
+from swarmctl.sensor import Observation, Scan, SensorModel, observed_cells
+
+__all__ = ["BLOCKED", "FREE", "UNKNOWN", "BeliefMap"]
+
+
+@lru_cache(maxsize=1 << 16)
+def _scan_cells(
+    cell: Cell, scan: Scan, sensor: SensorModel, shape: tuple[int, int]
+) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Flat indices of the cells a scan shows free and blocked."""
+    free, blocked = observed_cells(cell, scan, sensor, shape)
+    cols = shape[1]
+    return (
+        tuple(int(r) * cols + int(c) for r, c in free),
+        tuple(int(r) * cols + int(c) for r, c in blocked),
+    )
+
+
+class BeliefMap:
+    """Per-cell ``UNKNOWN``/``FREE``/``BLOCKED`` plus the incrementally maintained frontier.
+
+    ``cells`` is the flat byte map (fast scalar access for the planners), ``state`` a read-only
+    ``(rows, cols)`` numpy view of the same memory. ``version`` grows with every change.
+    """
+
+    def __init__(self, shape: tuple[int, int], sensor: SensorModel) -> None:
+        self.shape = (int(shape[0]), int(shape[1]))
+        self.sensor = sensor
+        self.graph = grid_graph(self.shape)
+        self.cells = bytearray(self.graph.size)
+        state = np.frombuffer(self.cells, dtype=np.uint8).reshape(self.shape)
+        state.setflags(write=False)
+        self.state = state
+        self.frontier = FrontierSet(self.graph, self.cells)
+        self.free_count = 0
+        self.version = 0
+        #: frontier cells found unobservable (reached their approach cell, still unknown) or
+        #: whose route hit an unseen wall: the shared unreachable-frontier blacklist.
+        self.blacklist: set[int] = set()
+
+    def integrate(self, observation: Observation) -> list[int]:
+        """Apply one scan; returns the flat cells whose state changed."""
+        free, blocked = _scan_cells(observation.cell, observation.scan, self.sensor, self.shape)
+        cells = self.cells
+        changed: list[int] = []
+        for i in free:
+            if cells[i] != FREE:
+                cells[i] = FREE
+                changed.append(i)
+                self.free_count += 1
+        for i in blocked:
+            old = cells[i]
+            if old != BLOCKED:
+                if old == FREE:
+                    self.free_count -= 1
+                cells[i] = BLOCKED
+                changed.append(i)
+        if changed:
+            self.version += 1
+            self.frontier.update(changed)
+        return changed
+
+    def blacklist_unobservable(self, cell: Cell) -> None:
+        """After integrating the scan taken at ``cell``: any frontier bordering ``cell`` is still
+        unknown although a UAV stands next to it (smoke, too short a range), so it is
+        blacklisted rather than chased forever."""
+        for f in self.frontier_goals(self.graph.index(cell)):
+            self.blacklist.add(f)
+
+    def frontier_goals(self, u: int) -> list[int]:
+        """Frontier cells (not blacklisted) observed by standing on flat cell ``u``."""
+        front = self.frontier.cells
+        bl = self.blacklist
+        return [f for f in self.graph.faces[u] if f in front and f not in bl]
+
+    def is_free(self, cell: Cell) -> bool:
+        return self.cells[self.graph.index(cell)] == FREE
+
+    def move_allowed(self, a: Cell, b: Cell) -> bool:
+        """A move (or hold) to neighbour ``b`` is admissible on the belief: ``b`` known free and,
+        for a diagonal, both side cells known free (unknown corners are not cut either)."""
+        rows, cols = self.shape
+        if not (0 <= b[0] < rows and 0 <= b[1] < cols):
+            return False
+        dr, dc = b[0] - a[0], b[1] - a[1]
+        if abs(dr) > 1 or abs(dc) > 1:
+            return False
+        cells = self.cells
+        if cells[b[0] * cols + b[1]] != FREE:
+            return False
+        if dr and dc:
+            return cells[b[0] * cols + a[1]] == FREE and cells[a[0] * cols + b[1]] == FREE
+        return True
+
+    def frontier_cells(self) -> np.ndarray:
+        """Frontier cells as a sorted ``(n, 2)`` int array."""
+        idx = np.array(sorted(self.frontier.cells), dtype=np.int64)
+        return (
+            np.stack(np.divmod(idx, self.shape[1]), axis=1)
+            if idx.size
+            else np.zeros((0, 2), np.int64)
+        )
+
+    def to_rows(self) -> list[str]:
+        """Row strings (row 0 first): ``?`` unknown, ``.`` free, ``#`` blocked (events.jsonl)."""
+        chars = np.array(["?", ".", "#"])[self.state]
+        return ["".join(r) for r in chars]

@@ -1,0 +1,298 @@
+"""MissionEngine: the one decision loop that bench and fly both drive (docs/architecture.md).
+
+Pure: the engine holds the shared belief, positions, found victims and counters, asks the
+planner for actions, makes them admissible and reserved, and scores each joint step with Eq. 20.
+The driver executes the moves (bench on the truth, fly with setpoints) and hands back what each
+UAV perceived where it actually is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swarmctl.grid import Cell, apply_action
+from swarmctl.planning.belief import FREE, BeliefMap
+from swarmctl.planning.paths import search
+from swarmctl.planning.planner import Planner
+from swarmctl.planning.reservations import resolve
+from swarmctl.planning.reward import RewardParams, step_reward
+from swarmctl.planning.view import PlannerView
+from swarmctl.sensor import Observation, SensorModel
+
+STOP_WHEN = ("explored", "victims")
+
+
+@dataclass(frozen=True)
+class EngineConfig:
+    """One mission as the planner sees it.
+
+    Attributes:
+        shape: grid ``(rows, cols)``.
+        agents: agent ids in fleet order (reservation priority).
+        starts: start cell of every agent.
+        sensor: the range sensor model (inverse model of the belief).
+        n_victims: victims to find (the mission knows how many it looks for).
+        max_steps: joint-step limit.
+        stop_when: ``explored`` = every victim found and no reachable frontier left (or no
+            reachable frontier at all); ``victims`` = every victim found (or no frontier left).
+        reward: Eq. 20 constants.
+        battery_steps: moves an agent may make before its battery is depleted (None = no
+            limit); the engine then fails it with ``-r_d``.
+    """
+
+    shape: tuple[int, int]
+    agents: tuple[str, ...]
+    starts: Mapping[str, Cell]
+    sensor: SensorModel
+    n_victims: int
+    max_steps: int
+    stop_when: str = "explored"
+    reward: RewardParams = field(default_factory=RewardParams)
+    battery_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.stop_when not in STOP_WHEN:
+            raise ValueError(f"stop_when must be one of {STOP_WHEN}, got {self.stop_when!r}")
+        if len(set(self.agents)) != len(self.agents) or not self.agents:
+            raise ValueError("agents must be distinct and non-empty")
+        missing = [a for a in self.agents if a not in self.starts]
+        if missing:
+            raise ValueError(f"no start cell for {missing}")
+        if len({tuple(self.starts[a]) for a in self.agents}) != len(self.agents):
+            raise ValueError("two agents share a start cell")
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """What one joint step did: cells reached, victims found, rewards, collisions."""
+
+    step: int
+    positions: dict[str, Cell]
+    new_victims: dict[Cell, str]
+    rewards: dict[str, float]
+    wall_collisions: tuple[str, ...]
+    failed: tuple[str, ...]
+
+
+class MissionEngine:
+    """Shared belief + planner + reservations + Eq. 20 for one mission."""
+
+    def __init__(self, config: EngineConfig, planner: Planner) -> None:
+        self.config = config
+        self.planner = planner
+        self.belief = BeliefMap(config.shape, config.sensor)
+        self.positions: dict[str, Cell] = {a: tuple(config.starts[a]) for a in config.agents}
+        self.live: tuple[str, ...] = tuple(config.agents)
+        self.lost: set[str] = set()
+        self.failed: dict[str, str] = {}
+        self.step = 0
+        self.done = False
+        self.done_reason = ""
+        self.found_victims: dict[Cell, tuple[str, int]] = {}
+        self.trace: list[tuple[int, str, Cell, Cell]] = []
+        self.collisions = 0
+        self.revisits = 0
+        self.collisions_by_agent: dict[str, int] = {a: 0 for a in config.agents}
+        self.revisits_by_agent: dict[str, int] = {a: 0 for a in config.agents}
+        self.moves_by_agent: dict[str, int] = {a: 0 for a in config.agents}
+        self._visited: set[Cell] = set()
+        self._pending: dict[str, tuple[Cell, Cell]] = {}
+        self._refused: frozenset[str] = frozenset()
+        self._collided: frozenset[str] = frozenset()
+        self._started = False
+
+    # ----------------------------------------------------------------- views
+    @property
+    def explored_cells(self) -> int:
+        """Known-free cells of the belief."""
+        return self.belief.free_count
+
+    def frontier_cells(self) -> np.ndarray:
+        return self.belief.frontier_cells()
+
+    def target_of(self, agent: str) -> Cell | None:
+        return self.planner.target_of(agent)
+
+    def view(self) -> PlannerView:
+        return PlannerView(
+            belief=self.belief,
+            order=self.live,
+            positions={a: self.positions[a] for a in self.live},
+            found_victims=self.found_victims,
+            n_victims=self.config.n_victims,
+            step=self.step,
+            refused=self._refused,
+            collided=self._collided,
+        )
+
+    # ----------------------------------------------------------------- loop
+    def start(self, observations: Mapping[str, Observation]) -> None:
+        """Integrate the first perception at the start cells and reset the planner."""
+        if self._started:
+            raise RuntimeError("engine already started")
+        self._started = True
+        self.planner.reset(self.config.shape, self.config.agents, self.config.n_victims)
+        for a in self.live:
+            self._visited.add(self.positions[a])
+            self._perceive(a, observations[a])
+        self._check_done()
+
+    def decide(self) -> dict[str, Cell]:
+        """Next cell of every live agent: admissible on the belief and reserved."""
+        if not self._started:
+            raise RuntimeError("start() first")
+        if self.done or not self.live:
+            return {}
+        view = self.view()
+        actions = self.planner.propose(view)
+        proposed: dict[str, Cell] = {}
+        for a in self.live:
+            here = self.positions[a]
+            nxt = apply_action(here, int(actions.get(a, 0)))
+            proposed[a] = nxt if self.belief.move_allowed(here, nxt) else here
+        end, refused = resolve(self.live, self.positions, proposed)
+        self._pending = {a: (self.positions[a], end[a]) for a in self.live}
+        self._refused = frozenset(refused)
+        for a in refused:
+            self.collisions += 1
+            self.collisions_by_agent[a] += 1
+        for a in self.live:
+            self.trace.append((self.step, a, self.positions[a], end[a]))
+        return dict(end)
+
+    def advance(self, observations: Mapping[str, Observation]) -> StepReport:
+        """Integrate the perception at the cells reached, score the step, learn, check done."""
+        if not self._pending:
+            raise RuntimeError("decide() before advance()")
+        pending, self._pending = self._pending, {}
+        self.step += 1
+        cfg = self.config
+        new_victims: dict[Cell, str] = {}
+        rewards: dict[str, float] = {}
+        walls: list[str] = []
+        failed: list[str] = []
+        missing = [a for a in self.live if a in pending and a not in observations]
+        if missing:
+            raise ValueError(
+                f"advance() needs an observation of every live agent, missing {missing}"
+            )
+        for a in self.live:
+            if a not in pending:
+                continue
+            before, intended = pending[a]
+            obs = observations[a]
+            reached = (int(obs.cell[0]), int(obs.cell[1]))
+            hit_wall = intended != before and reached != intended
+            if hit_wall:
+                walls.append(a)
+                self.collisions += 1
+                self.collisions_by_agent[a] += 1
+            moved = reached != before
+            revisit = moved and reached in self._visited
+            if moved:
+                self.moves_by_agent[a] += 1
+                if revisit:
+                    self.revisits += 1
+                    self.revisits_by_agent[a] += 1
+                self._visited.add(reached)
+            self.positions[a] = reached
+            found = self._perceive(a, obs)
+            for v in found:
+                new_victims[v] = a
+            depleted = cfg.battery_steps is not None and self.moves_by_agent[a] >= cfg.battery_steps
+            if depleted:
+                failed.append(a)
+            rewards[a] = step_reward(
+                cfg.reward,
+                failed=depleted,
+                new_victims=len(found),
+                refused=a in self._refused or hit_wall,
+                revisit=revisit,
+            )
+        self._collided = frozenset(walls)
+        for a in failed:
+            self._leave(a)
+            self.failed[a] = "battery depleted"
+        self.planner.learn(self.view(), rewards, frozenset(failed))
+        self._check_done()
+        return StepReport(
+            self.step, dict(self.positions), new_victims, rewards, tuple(walls), tuple(failed)
+        )
+
+    # ----------------------------------------------------------------- faults
+    def fail(self, agent: str, reason: str) -> None:
+        """The agent failed (fly: battery, vehicle fault): ``-r_d`` learning update, leaves."""
+        if agent not in self.live:
+            return
+        self._leave(agent)
+        self.failed[agent] = reason
+        self.planner.learn(self.view(), {agent: -self.config.reward.failure}, frozenset([agent]))
+        self._check_done()
+
+    def lose(self, agent: str) -> None:
+        """Link lost: out of decisions, its cell and target released (it may rejoin)."""
+        if agent not in self.live:
+            return
+        self._leave(agent)
+        self.lost.add(agent)
+        self._check_done()
+
+    def rejoin(self, agent: str, observation: Observation) -> None:
+        """A lost agent is back at ``observation.cell``: it perceives and decides again."""
+        if agent not in self.lost:
+            raise ValueError(f"{agent} is not lost")
+        cell = (int(observation.cell[0]), int(observation.cell[1]))
+        if any(self.positions[b] == cell for b in self.live):
+            raise ValueError(f"{agent} rejoins on the cell of another agent: {cell}")
+        self.lost.discard(agent)
+        self.live = tuple(a for a in self.config.agents if a in self.live or a == agent)
+        self.positions[agent] = cell
+        self._visited.add(cell)
+        self._perceive(agent, observation)
+        if self.done and self.done_reason == "fleet_lost":
+            self.done, self.done_reason = False, ""
+        self._check_done()
+
+    # ----------------------------------------------------------------- internals
+    def _leave(self, agent: str) -> None:
+        self.live = tuple(a for a in self.live if a != agent)
+        self._pending.pop(agent, None)
+        self.planner.remove(agent)
+
+    def _perceive(self, agent: str, obs: Observation) -> list[Cell]:
+        self.belief.integrate(obs)
+        self.belief.blacklist_unobservable(self.positions[agent])
+        found = []
+        for v in obs.victims:
+            v = (int(v[0]), int(v[1]))
+            if v not in self.found_victims:
+                self.found_victims[v] = (agent, self.step)
+                found.append(v)
+        return found
+
+    def has_reachable_frontier(self) -> bool:
+        """Some live agent can still reach a non-blacklisted frontier."""
+        belief = self.belief
+        if not belief.frontier.cells - belief.blacklist:
+            return False
+        starts = [belief.graph.index(self.positions[a]) for a in self.live]
+        found = search(belief.graph, belief.cells, FREE, starts, belief.frontier_goals, 1)
+        return bool(found.goals)
+
+    def _check_done(self) -> None:
+        cfg = self.config
+        if not self.live:
+            self.done, self.done_reason = True, "fleet_lost"
+            return
+        all_found = len(self.found_victims) >= cfg.n_victims
+        if cfg.stop_when == "victims" and all_found:
+            self.done, self.done_reason = True, "victims"
+        elif not self.has_reachable_frontier():
+            self.done, self.done_reason = True, "explored"
+        elif self.step >= cfg.max_steps:
+            self.done, self.done_reason = True, "max_steps"
+        else:
+            self.done, self.done_reason = False, ""

@@ -1,0 +1,42 @@
+"""The common skeleton of frontier-driven planners: each agent follows its route and, when it
+needs a new target, the concrete planner picks one of its nearest reachable frontiers."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from swarmctl.grid import Cell, action_between
+from swarmctl.planning.navigation import Goal, Navigator
+from swarmctl.planning.planner import Planner
+from swarmctl.planning.view import PlannerView
+
+
+class FrontierPlanner(Planner):
+    """Subclasses implement :meth:`choose`; ``candidates`` frontiers are offered (0 = all)."""
+
+    candidates = 0
+
+    def __init__(self) -> None:
+        self.nav = Navigator()
+        self._cols = 1
+
+    def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
+        self.nav.reset()
+        self._cols = shape[1]
+
+    def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
+        raise NotImplementedError
+
+    def propose(self, view: PlannerView) -> dict[str, int]:
+        out = {}
+        for agent in view.order:
+            here = view.positions[agent]
+            nxt = self.nav.next_cell(agent, view, self.choose, self.candidates)
+            out[agent] = action_between(here, nxt)
+        return out
+
+    def remove(self, agent: str) -> None:
+        self.nav.drop(agent)
+
+    def target_of(self, agent: str) -> Cell | None:
+        return self.nav.target_of(self._cols, agent)

@@ -1,0 +1,42 @@
+"""Planner names -> implementations: ``make_planner(name, params, seed)``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from swarmctl.errors import UserError
+from swarmctl.planning.algorithms.nearest_frontier import NearestFrontier, NearestFrontierParams
+from swarmctl.planning.params import parse_params
+from swarmctl.planning.planner import Planner
+
+#: name -> (planner class, parameter dataclass); ALGORITHMS keeps the paper's table order
+_PLANNERS: dict[str, tuple[type, type]] = {
+    "nearest-frontier": (NearestFrontier, NearestFrontierParams),
+}
+
+ALGORITHMS: tuple[str, ...] = tuple(
+    n
+    for n in ("random", "gwo", "uce", "cme", "nearest-frontier", "minpos", "iql", "gwo-iql")
+    if n in _PLANNERS
+)
+
+
+def params_class(name: str) -> type:
+    """The parameter dataclass of planner ``name`` (for docs and validation)."""
+    return _lookup(name)[1]
+
+
+def _lookup(name: str) -> tuple[type, type]:
+    try:
+        return _PLANNERS[name]
+    except KeyError:
+        raise UserError(
+            f"planner.algorithm: unknown algorithm {name!r} (valid: {', '.join(ALGORITHMS)})"
+        ) from None
+
+
+def make_planner(name: str, params: Mapping[str, Any] | None = None, seed: int = 0) -> Planner:
+    """A fresh planner; ``params`` are validated (UserError names ``planner.params.<key>``)."""
+    cls, params_cls = _lookup(name)
+    return cls(parse_params(params_cls, params), int(seed))
