@@ -7,6 +7,7 @@ Each algorithm is one line: the mean explored cells after each joint step over t
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -14,8 +15,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns  # noqa: E402
 from swarmctl.stats import mean_ci95  # noqa: E402
+
+if TYPE_CHECKING:
+    from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns
 
 
 def _padded(records: list[RunRecord]) -> np.ndarray:

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns
 from swarmctl.stats import summarize
+
+if TYPE_CHECKING:
+    from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns
 
 Doc = dict[str, Any]
 

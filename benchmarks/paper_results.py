@@ -1,0 +1,116 @@
+"""Write ``docs/results.md`` from the JSON of a paper-suite run, so every number in it comes from
+that run:
+
+    swarmctl bench --suite paper --runs 20 --seed 0 --json results.json
+    python benchmarks/paper_results.py results.json [--out docs/results.md]
+
+The tables are ``swarmctl bench``'s own; the statements about the paper's ordering are computed
+from the same document (``beats``: reached the metric in more runs, or in as many runs with a
+better mean; marked "within CI" when the two 95 % intervals overlap).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from swarmctl.benchout import markdown_tables
+
+OURS = "gwo-iql"
+#: (label, key path in a result, True when larger is better)
+METRICS: tuple[tuple[str, tuple[str, ...], bool], ...] = (
+    ("steps to all victims (the victim, single-agent)", ("steps_to_all_victims",), False),
+    ("steps to the whole map", ("steps_to_full_map",), False),
+)
+
+
+def _get(result: dict[str, Any], path: tuple[str, ...]) -> dict[str, Any]:
+    for key in path:
+        result = result[key]
+    return result
+
+
+def _explored_path(scenario: dict[str, Any]) -> tuple[str, ...]:
+    marks = list(scenario["results"][OURS]["explored_at"])
+    return ("explored_at", marks[-1])
+
+
+def compare(a: dict[str, Any], b: dict[str, Any], larger_better: bool) -> tuple[bool, str]:
+    """(a beats b, a note: "" when the 95 % intervals are disjoint, else why it is not clear)."""
+    if a["runs"] != b["runs"]:
+        return a["runs"] > b["runs"], f"reached in {a['runs']} vs {b['runs']} runs"
+    if a["mean"] is None:
+        return False, "neither reached it"
+    better = a["mean"] > b["mean"] if larger_better else a["mean"] < b["mean"]
+    clear = abs(a["mean"] - b["mean"]) > (a["ci95"] or 0.0) + (b["ci95"] or 0.0)
+    return better, "" if clear else "within CI"
+
+
+def ordering_statements(doc: dict[str, Any]) -> list[str]:
+    """One line per baseline and metric: where gwo-iql beats it and where it does not."""
+    scenarios = doc["scenarios"]
+    lines = []
+    baselines = [a for a in doc["algorithms"] if a != OURS]
+    metrics = list(METRICS) + [("explored cells at the last checkpoint", (), True)]
+    for label, path, larger in metrics:
+        lines.append(f"\n**{label}**\n")
+        for base in baselines:
+            wins, losses = [], []
+            for sc in scenarios:
+                p = path or _explored_path(sc)
+                beat, note = compare(
+                    _get(sc["results"][OURS], p), _get(sc["results"][base], p), larger
+                )
+                tag = sc["name"] + (f" ({note})" if note else "")
+                (wins if beat else losses).append(tag)
+            text = f"- vs {base}: {OURS} beats it on {len(wins)}/{len(scenarios)}"
+            text += f" ({', '.join(wins)})" if wins else ""
+            text += f"; it does not on {', '.join(losses)}" if losses else ""
+            lines.append(text + ".")
+    return lines
+
+
+def render(doc: dict[str, Any], date: str) -> str:
+    parts = [
+        "# Results: the paper suite",
+        "",
+        f"Produced by (on a shared {os.cpu_count()}-CPU machine; compute times are indicative):",
+        "",
+        "```",
+        doc["command"] + " --json results.json",
+        f"python benchmarks/paper_results.py results.json   # {date}",
+        "```",
+        "",
+        f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics.",
+        "",
+        markdown_tables(doc),
+        "## Where the paper's ordering holds",
+        "",
+        f"The paper reports its method ({OURS}) ahead of every baseline on every map. Here, "
+        "per baseline and metric (beats = reached the metric in more runs, or in as many runs "
+        'with a better mean; "within CI" = the two 95 % intervals overlap, so the order is '
+        "not established by 20 runs):",
+    ]
+    parts += ordering_statements(doc)
+    return "\n".join(parts) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("json", type=Path)
+    parser.add_argument("--out", type=Path, default=Path("docs/results.md"))
+    args = parser.parse_args(argv)
+    doc = json.loads(args.json.read_text())
+    date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    args.out.write_text(render(doc, date))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
