@@ -1,0 +1,119 @@
+"""COMMAND_LONG with retries and acknowledgements matched by command id.
+
+Acknowledgements are matched by command id only: an ack for a command that is not pending
+(a stale reply to an earlier retry, another GCS's command) is ignored. Retries carry an
+increasing ``confirmation``. ``MAV_RESULT_IN_PROGRESS`` extends the wait without resending.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+MAV_CMD_NAV_LAND = 21
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_DO_SET_MODE = 176
+MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_CMD_REQUEST_MESSAGE = 512
+
+MAV_RESULT_ACCEPTED = 0
+MAV_RESULT_IN_PROGRESS = 5
+RESULT_NAMES = {
+    0: "ACCEPTED",
+    1: "TEMPORARILY_REJECTED",
+    2: "DENIED",
+    3: "UNSUPPORTED",
+    4: "FAILED",
+    5: "IN_PROGRESS",
+    6: "CANCELLED",
+}
+
+
+class CommandError(Exception):
+    """A command was refused or never acknowledged: ``result`` (None: no ack) and ``call``."""
+
+    def __init__(self, result: int | None, call: str, detail: str = "") -> None:
+        what = "no COMMAND_ACK" if result is None else RESULT_NAMES.get(result, f"result {result}")
+        super().__init__(f"{call}: {what}" + (f" ({detail})" if detail else ""))
+        self.result = result
+        self.call = call
+
+
+class Commander:
+    """Sends COMMAND_LONG to one component and resolves the matching COMMAND_ACK."""
+
+    def __init__(
+        self,
+        mav: mavlink.MAVLink,
+        send: Callable[[mavlink.MAVLink_message], None],
+        target: Callable[[], tuple[int, int]],
+    ) -> None:
+        self._mav = mav
+        self._send = send
+        self._target = target
+        self._pending: dict[int, asyncio.Queue[int]] = {}
+        self._locks: dict[int, asyncio.Lock] = {}
+        self.stale_acks = 0
+
+    def on_ack(self, msg: mavlink.MAVLink_message) -> None:
+        """Feed a COMMAND_ACK from the target system."""
+        queue = self._pending.get(msg.command)
+        if queue is None:
+            self.stale_acks += 1
+        else:
+            queue.put_nowait(msg.result)
+
+    async def command(
+        self,
+        command_id: int,
+        *params: float,
+        timeout_s: float = 0.5,
+        retries: int = 3,
+        call: str | None = None,
+    ) -> int:
+        """Send ``command_id`` (up to 1 + ``retries`` times, ``timeout_s`` each) and return the
+        MAV_RESULT when accepted.
+
+        Raises:
+            CommandError: refused (any result but ACCEPTED) or no ack after every attempt.
+        """
+        name = call or f"command {command_id}"
+        padded = (tuple(float(p) for p in params) + (0.0,) * 7)[:7]
+        lock = self._locks.setdefault(command_id, asyncio.Lock())
+        async with lock:
+            queue: asyncio.Queue[int] = asyncio.Queue()
+            self._pending[command_id] = queue
+            try:
+                result = await self._exchange(command_id, padded, queue, timeout_s, retries)
+            finally:
+                del self._pending[command_id]
+        if result is None or result != MAV_RESULT_ACCEPTED:
+            raise CommandError(result, name)
+        return result
+
+    async def _exchange(
+        self,
+        command_id: int,
+        params: tuple[float, ...],
+        queue: asyncio.Queue[int],
+        timeout_s: float,
+        retries: int,
+    ) -> int | None:
+        for confirmation in range(retries + 1):
+            system, component = self._target()
+            self._send(
+                self._mav.command_long_encode(
+                    system, component, command_id, confirmation % 256, *params
+                )
+            )
+            while True:
+                try:
+                    result = await asyncio.wait_for(queue.get(), timeout_s)
+                except TimeoutError:
+                    break  # resend
+                if result != MAV_RESULT_IN_PROGRESS:
+                    return result
+        return None

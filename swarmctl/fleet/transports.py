@@ -1,0 +1,310 @@
+"""Byte transports on asyncio for the MAVLink link: UDP, TCP client/server and serial.
+
+A transport only moves bytes. It calls ``on_bytes(data, peer)`` for whatever arrives (``peer``
+identifies the sender: a UDP address, a TCP connection number, ``"serial"``) and ``send(data,
+peer)`` writes without blocking (``peer=None``: every known peer). Framing lives in ``link.py``.
+Each transport owns its tasks and cancels them in ``close()``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import itertools
+from collections.abc import Callable, Hashable
+from typing import Any
+
+from swarmctl.errors import UserError
+from swarmctl.fleet.endpoint import Endpoint
+
+Peer = Hashable
+OnBytes = Callable[[bytes, Peer], None]
+
+#: drop outgoing packets rather than queue without bound when a stream peer stops reading
+MAX_WRITE_BUFFER_BYTES = 1 << 20
+
+
+class Transport:
+    """Common interface; ``dropped`` counts packets that could not be handed to the OS."""
+
+    def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
+        self.endpoint = endpoint
+        self.on_bytes = on_bytes
+        self.dropped = 0
+
+    async def start(self) -> None:
+        raise NotImplementedError
+
+    def send(self, data: bytes, peer: Peer | None = None) -> None:
+        raise NotImplementedError
+
+    def peers(self) -> list[Peer]:
+        raise NotImplementedError
+
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        return None
+
+    async def close(self) -> None:
+        raise NotImplementedError
+
+
+class _Datagrams(asyncio.DatagramProtocol):
+    def __init__(self, owner: UdpTransport) -> None:
+        self.owner = owner
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        self.owner._received(data, addr)
+
+    def error_received(self, exc: Exception) -> None:  # e.g. ICMP port unreachable on udpout
+        self.owner.dropped += 1
+
+
+class UdpTransport(Transport):
+    """``udpin``: bind and answer every address heard from; ``udpout``: send to one address."""
+
+    def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
+        super().__init__(endpoint, on_bytes)
+        self._transport: asyncio.DatagramTransport | None = None
+        self._peers: dict[Peer, None] = {}  # insertion-ordered set of addresses heard from
+        self._remote = (endpoint.host, endpoint.port)
+
+    async def start(self) -> None:
+        loop = asyncio.get_running_loop()
+        ep = self.endpoint
+        try:
+            if ep.scheme == "udpin":
+                self._transport, _ = await loop.create_datagram_endpoint(
+                    lambda: _Datagrams(self), local_addr=(ep.host, ep.port)
+                )
+            else:
+                self._transport, _ = await loop.create_datagram_endpoint(
+                    lambda: _Datagrams(self), remote_addr=self._remote
+                )
+                self._peers[self._remote] = None
+        except OSError as exc:
+            raise UserError(
+                f"cannot open MAVLink endpoint '{ep.text}': {exc.strerror or exc}"
+            ) from None
+
+    def _received(self, data: bytes, addr: tuple[str, int]) -> None:
+        peer = self._remote if self.endpoint.scheme == "udpout" else addr[:2]
+        self._peers.setdefault(peer, None)
+        self.on_bytes(data, peer)
+
+    def send(self, data: bytes, peer: Peer | None = None) -> None:
+        if self._transport is None or self._transport.is_closing():
+            self.dropped += 1
+            return
+        if self.endpoint.scheme == "udpout":
+            self._transport.sendto(data)
+            return
+        for addr in [peer] if peer is not None else list(self._peers):
+            self._transport.sendto(data, addr)
+
+    def peers(self) -> list[Peer]:
+        return list(self._peers)
+
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        if self._transport is None:
+            return None
+        return self._transport.get_extra_info("sockname")[:2]
+
+    async def close(self) -> None:
+        if self._transport is not None:
+            self._transport.close()
+            self._transport = None
+
+
+class _StreamPeers:
+    """Connected stream writers keyed by connection number, with bounded write buffers."""
+
+    def __init__(self, owner: Transport) -> None:
+        self.owner = owner
+        self.writers: dict[int, asyncio.StreamWriter] = {}
+
+    def send(self, data: bytes, peer: Peer | None) -> None:
+        targets = [peer] if peer is not None else list(self.writers)
+        if not targets:
+            self.owner.dropped += 1
+        for key in targets:
+            writer = self.writers.get(key)  # type: ignore[arg-type]
+            if writer is None or writer.is_closing():
+                self.owner.dropped += 1
+            elif writer.transport.get_write_buffer_size() > MAX_WRITE_BUFFER_BYTES:
+                self.owner.dropped += 1
+            else:
+                writer.write(data)
+
+    async def pump(
+        self, key: int, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
+    ) -> None:
+        """Read one connection until it ends, then forget it."""
+        self.writers[key] = writer
+        try:
+            while data := await reader.read(65536):
+                self.owner.on_bytes(data, key)
+        except (ConnectionError, OSError):
+            pass
+        finally:
+            self.writers.pop(key, None)
+            writer.close()
+
+
+class TcpClientTransport(Transport):
+    """``tcp``: connect, and reconnect with exponential backoff (SITL waits for its client)."""
+
+    def __init__(
+        self, endpoint: Endpoint, on_bytes: OnBytes, backoff_s: tuple[float, float] = (0.1, 2.0)
+    ) -> None:
+        super().__init__(endpoint, on_bytes)
+        self._streams = _StreamPeers(self)
+        self._backoff_s = backoff_s
+        self._task: asyncio.Task[None] | None = None
+        self.connects = 0
+
+    async def start(self) -> None:
+        self._task = asyncio.create_task(self._run(), name=f"tcp {self.endpoint.text}")
+
+    async def _run(self) -> None:
+        delay = self._backoff_s[0]
+        for key in itertools.count():
+            try:
+                reader, writer = await asyncio.open_connection(
+                    self.endpoint.host, self.endpoint.port
+                )
+            except OSError:
+                await asyncio.sleep(delay)
+                delay = min(delay * 2, self._backoff_s[1])
+                continue
+            self.connects += 1
+            delay = self._backoff_s[0]
+            await self._streams.pump(key, reader, writer)
+
+    def send(self, data: bytes, peer: Peer | None = None) -> None:
+        self._streams.send(data, None)
+
+    def peers(self) -> list[Peer]:
+        return list(self._streams.writers)
+
+    async def close(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
+        for writer in list(self._streams.writers.values()):
+            writer.close()
+
+
+class TcpServerTransport(Transport):
+    """``tcpin``: accept any number of clients; replies go to the client a system spoke on."""
+
+    def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
+        super().__init__(endpoint, on_bytes)
+        self._streams = _StreamPeers(self)
+        self._server: asyncio.Server | None = None
+        self._numbers = itertools.count()
+        self._handlers: set[asyncio.Task[Any]] = set()
+
+    async def start(self) -> None:
+        try:
+            self._server = await asyncio.start_server(
+                self._accept, self.endpoint.host, self.endpoint.port
+            )
+        except OSError as exc:
+            raise UserError(
+                f"cannot open MAVLink endpoint '{self.endpoint.text}': {exc.strerror or exc}"
+            ) from None
+
+    async def _accept(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        task = asyncio.current_task()
+        if task is not None:
+            self._handlers.add(task)
+        try:
+            await self._streams.pump(next(self._numbers), reader, writer)
+        finally:
+            if task is not None:
+                self._handlers.discard(task)
+
+    def send(self, data: bytes, peer: Peer | None = None) -> None:
+        self._streams.send(data, peer)
+
+    def peers(self) -> list[Peer]:
+        return list(self._streams.writers)
+
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        if self._server is None or not self._server.sockets:
+            return None
+        return self._server.sockets[0].getsockname()[:2]
+
+    async def close(self) -> None:
+        if self._server is not None:
+            self._server.close()
+        for writer in list(self._streams.writers.values()):
+            writer.close()
+        for task in list(self._handlers):
+            task.cancel()
+        if self._handlers:
+            await asyncio.gather(*self._handlers, return_exceptions=True)
+        if self._server is not None:
+            await self._server.wait_closed()
+            self._server = None
+
+
+class SerialTransport(Transport):
+    """A serial port read through the event loop (no thread); needs pyserial if used."""
+
+    def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
+        super().__init__(endpoint, on_bytes)
+        self._port: Any = None
+
+    async def start(self) -> None:
+        try:
+            import serial  # type: ignore[import-not-found]
+        except ImportError:
+            raise UserError(
+                f"MAVLink endpoint '{self.endpoint.text}' is a serial port: install pyserial "
+                "(pip install pyserial) to use serial links"
+            ) from None
+        try:
+            self._port = serial.serial_for_url(
+                self.endpoint.device, baudrate=self.endpoint.baud, timeout=0, write_timeout=0
+            )
+        except (serial.SerialException, OSError) as exc:
+            raise UserError(f"cannot open MAVLink endpoint '{self.endpoint.text}': {exc}") from None
+        asyncio.get_running_loop().add_reader(self._port.fileno(), self._readable)
+
+    def _readable(self) -> None:
+        data = self._port.read(max(1, self._port.in_waiting))
+        if data:
+            self.on_bytes(bytes(data), "serial")
+
+    def send(self, data: bytes, peer: Peer | None = None) -> None:
+        try:
+            self._port.write(data)
+        except Exception:  # pyserial's write timeout: the port buffer is full
+            self.dropped += 1
+
+    def peers(self) -> list[Peer]:
+        return ["serial"] if self._port is not None else []
+
+    async def close(self) -> None:
+        if self._port is not None:
+            asyncio.get_running_loop().remove_reader(self._port.fileno())
+            self._port.close()
+            self._port = None
+
+
+def make_transport(endpoint: Endpoint, on_bytes: OnBytes) -> Transport:
+    """The transport for a parsed endpoint."""
+    kinds: dict[str, Callable[[Endpoint, OnBytes], Transport]] = {
+        "udpin": UdpTransport,
+        "udpout": UdpTransport,
+        "tcp": TcpClientTransport,
+        "tcpin": TcpServerTransport,
+        "serial": SerialTransport,
+    }
+    return kinds[endpoint.scheme](endpoint, on_bytes)

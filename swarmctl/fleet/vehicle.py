@@ -1,0 +1,515 @@
+"""One UAV as the controller sees it: telemetry state, commands, setpoint stream, link health.
+
+A ``Vehicle`` is fed by its link's demultiplexer with every message of its system (all
+components: the autopilot and the perception companion). State comes only from the autopilot
+component (the first one whose HEARTBEAT names a real autopilot); listeners see every
+component. Autopilot differences come from the ``Flavour`` record, never from branches here.
+The vehicle owns two tasks (link monitor, setpoint stream), cancelled by ``aclose()``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from swarmctl import grid
+from swarmctl.fleet import commands
+from swarmctl.fleet.commands import Commander, CommandError
+from swarmctl.fleet.flavours import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Flavour, flavour_for
+from swarmctl.fleet.link import MAV_AUTOPILOT_INVALID, Link
+from swarmctl.fleet.setpoints import SetpointStream, Target
+from swarmctl.grid import Cell
+
+log = logging.getLogger(__name__)
+
+MAV_FRAME_LOCAL_NED = 1
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+#: EXTENDED_SYS_STATE.landed_state values meaning "flying"
+_IN_AIR_STATES = {2, 3, 4}  # in air, taking off, landing
+_IN_AIR_FALLBACK_ALTITUDE_M = 0.3
+
+
+class VehicleTimeoutError(TimeoutError):
+    """A vehicle did not reach a state in time; the message names the system and the state."""
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Timing of one vehicle's link, commands and stream (wall-clock seconds)."""
+
+    heartbeat_timeout_s: float = 3.0
+    link_check_interval_s: float = 0.2
+    command_timeout_s: float = 0.5
+    command_retries: int = 3
+    mode_confirm_timeout_s: float = 3.0
+    setpoint_rate_hz: float = 20.0  # wall rate = mission rate x speedup; capped below
+    setpoint_rate_max_hz: float = 200.0
+    #: watchdog deadline that start_offboard feeds so the mode switch sees a live stream
+    offboard_feed_s: float = 1.0
+
+
+class Vehicle:
+    """One UAV: state from telemetry, commands with matched acks, a watchdog-fed stream."""
+
+    def __init__(
+        self,
+        link: Link,
+        sysid: int,
+        start_cell: Cell = (0, 0),
+        cell_size_m: float = 1.0,
+        config: VehicleConfig | None = None,
+        name: str | None = None,
+    ) -> None:
+        self.link = link
+        self.sysid = sysid
+        self.name = name or f"sys{sysid}"
+        self.start_cell = start_cell
+        self.cell_size_m = cell_size_m
+        self.config = config or VehicleConfig()
+        self.compid: int | None = None
+        self.autopilot: int | None = None
+        self.flavour: Flavour | None = None
+        # telemetry
+        self.position_ned: tuple[float, float, float] | None = None
+        self.velocity_ned: tuple[float, float, float] | None = None
+        self.armed = False
+        self.mode_name = ""
+        self.system_status = 0
+        self.battery_percent: float | None = None
+        self.time_boot_s: float | None = None
+        self.last_heartbeat_s: float | None = None
+        self.link_ok = False
+        self.target_cell: Cell | None = None
+        self.refused = 0
+        # caller's hooks
+        self.target_guard: Callable[[Cell], str | None] | None = None
+        self.on_refused: Callable[[Cell, str], None] | None = None
+        self.on_link_change: Callable[[bool], None] | None = None
+        self.on_watchdog: Callable[[], None] | None = None
+        self._health_bits: int | None = None
+        self._ekf_flags: int | None = None
+        self._landed_state: int | None = None
+        self._connected_once = False
+        self._listeners: dict[str, list[Callable[[mavlink.MAVLink_message], None]]] = defaultdict(
+            list
+        )
+        self._updated = asyncio.Event()
+        self._commander = Commander(link.mav, self._send, self._command_target)
+        self._stream = SetpointStream(
+            self._send_setpoint, self._capped(self.config.setpoint_rate_hz), self._watchdog_fired
+        )
+        self._monitor: asyncio.Task[None] | None = None
+        link.subscribe(sysid, self.handle)
+
+    # -- lifecycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        """Start the link monitor and the (idle) setpoint stream; needs a running loop."""
+        if self._monitor is None:
+            self._monitor = asyncio.create_task(self._watch_link(), name=f"{self.name} link")
+        self._stream.start(f"{self.name} setpoints")
+
+    async def aclose(self) -> None:
+        """Stop streaming and the monitor, and leave the link."""
+        self.link.unsubscribe(self.sysid)
+        await self._stream.aclose()
+        if self._monitor is not None:
+            self._monitor.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._monitor
+            self._monitor = None
+
+    async def __aenter__(self) -> Vehicle:
+        self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.aclose()
+
+    # -- derived state ---------------------------------------------------------------------
+    @property
+    def cell(self) -> Cell | None:
+        """The grid cell the vehicle is in (None before the first LOCAL_POSITION_NED)."""
+        if self.position_ned is None:
+            return None
+        n, e, _ = self.position_ned
+        return grid.ned_to_cell(n, e, self.cell_size_m, origin=self.start_cell)
+
+    @property
+    def altitude_m(self) -> float | None:
+        return None if self.position_ned is None else -self.position_ned[2]
+
+    @property
+    def in_air(self) -> bool:
+        """From EXTENDED_SYS_STATE when the vehicle sends it, else armed and off the ground."""
+        if self._landed_state:
+            return self._landed_state in _IN_AIR_STATES
+        alt = self.altitude_m
+        return self.armed and alt is not None and alt > _IN_AIR_FALLBACK_ALTITUDE_M
+
+    @property
+    def ready(self) -> bool:
+        """Ready to arm and take off, by the flavour's rule."""
+        return self.flavour is not None and self.flavour.ready(
+            self._health_bits, self.position_ned is not None, self._ekf_flags
+        )
+
+    @property
+    def streaming(self) -> bool:
+        return self._stream.active
+
+    @property
+    def setpoints_sent(self) -> int:
+        return self._stream.sent
+
+    @property
+    def stale_acks(self) -> int:
+        return self._commander.stale_acks
+
+    def add_listener(self, msg_type: str, fn: Callable[[mavlink.MAVLink_message], None]) -> None:
+        """Call ``fn`` with every ``msg_type`` message from any component of this system."""
+        self._listeners[msg_type].append(fn)
+
+    # -- incoming --------------------------------------------------------------------------
+    def handle(self, msg: mavlink.MAVLink_message) -> None:
+        """Take one message of this system (the link calls it for every component)."""
+        kind = msg.get_type()
+        comp = msg.get_srcComponent()
+        if kind == "HEARTBEAT" and self.compid is None and msg.autopilot != MAV_AUTOPILOT_INVALID:
+            self.compid, self.autopilot = comp, msg.autopilot
+            self.flavour = flavour_for(msg.autopilot)
+        if comp == self.compid:
+            handler = _HANDLERS.get(kind)
+            if handler is not None:
+                handler(self, msg)
+        for fn in self._listeners.get(kind, ()):
+            try:
+                fn(msg)
+            except Exception:
+                log.exception("%s listener for %s failed", self.name, kind)
+        self._updated.set()
+
+    def _heartbeat(self, msg: mavlink.MAVLink_message) -> None:
+        self.last_heartbeat_s = time.monotonic()
+        self.armed = bool(msg.base_mode & MAV_MODE_FLAG_SAFETY_ARMED)
+        self.system_status = msg.system_status
+        if self.flavour is not None and msg.base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            self.mode_name = self.flavour.mode_name(msg.custom_mode)
+        if not self.link_ok:
+            self._set_link(True)
+
+    def _local_position(self, msg: mavlink.MAVLink_message) -> None:
+        self.position_ned = (msg.x, msg.y, msg.z)
+        self.velocity_ned = (msg.vx, msg.vy, msg.vz)
+        self.time_boot_s = msg.time_boot_ms / 1000.0
+
+    def _sys_time(self, msg: mavlink.MAVLink_message) -> None:
+        self.time_boot_s = msg.time_boot_ms / 1000.0
+
+    def _sys_status(self, msg: mavlink.MAVLink_message) -> None:
+        self._health_bits = msg.onboard_control_sensors_health
+        if msg.battery_remaining >= 0:
+            self.battery_percent = float(msg.battery_remaining)
+
+    def _battery(self, msg: mavlink.MAVLink_message) -> None:
+        if msg.battery_remaining >= 0:
+            self.battery_percent = float(msg.battery_remaining)
+
+    def _extended_sys_state(self, msg: mavlink.MAVLink_message) -> None:
+        self._landed_state = msg.landed_state
+
+    def _ekf_status(self, msg: mavlink.MAVLink_message) -> None:
+        self._ekf_flags = msg.flags
+
+    def _command_ack(self, msg: mavlink.MAVLink_message) -> None:
+        self._commander.on_ack(msg)
+
+    # -- link health -----------------------------------------------------------------------
+    def _set_link(self, ok: bool) -> None:
+        """Record a link change; the first heartbeat is a connection, not a regain, and is not
+        reported."""
+        report = ok != self.link_ok and (self._connected_once or not ok)
+        self.link_ok = ok
+        self._connected_once = self._connected_once or ok
+        if report and self.on_link_change is not None:
+            self._call(self.on_link_change, ok)
+
+    async def _watch_link(self) -> None:
+        while True:
+            await asyncio.sleep(self.config.link_check_interval_s)
+            last = self.last_heartbeat_s
+            if self.link_ok and last is not None:
+                if time.monotonic() - last > self.config.heartbeat_timeout_s:
+                    self._set_link(False)
+
+    def _call(self, fn: Callable[..., None], *args: object) -> None:
+        try:
+            fn(*args)
+        except Exception:
+            log.exception("%s callback failed", self.name)
+
+    # -- waiting ---------------------------------------------------------------------------
+    async def _wait_for(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
+        """Wait until ``predicate()`` holds after some message, at most ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while not predicate():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return False
+            self._updated.clear()
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._updated.wait(), remaining)
+        return True
+
+    async def wait_connected(self, timeout_s: float) -> None:
+        """Wait for an autopilot HEARTBEAT with a supported autopilot.
+
+        Raises:
+            VehicleTimeoutError: none within ``timeout_s``.
+        """
+        if not await self._wait_for(lambda: self.flavour is not None and self.link_ok, timeout_s):
+            raise VehicleTimeoutError(
+                f"system {self.sysid}: no autopilot heartbeat on {self.link.endpoint.text} "
+                f"within {timeout_s:g} s"
+            )
+
+    async def wait_ready(self, timeout_s: float) -> None:
+        """Wait for the flavour's readiness (PX4 prearm checks + local position; ArduPilot EKF
+        horizontal absolute position, not constant-position mode), not a fixed delay.
+
+        Raises:
+            VehicleTimeoutError: not ready within ``timeout_s``.
+        """
+        if not await self._wait_for(lambda: self.ready, timeout_s):
+            raise VehicleTimeoutError(
+                f"system {self.sysid}: not ready to fly within {timeout_s:g} s "
+                f"({self.flavour.name if self.flavour else 'no autopilot heartbeat'})"
+            )
+
+    async def wait_arrived(self, cell: Cell, tolerance_m: float, timeout_s: float) -> bool:
+        """True once the horizontal position is within ``tolerance_m`` of ``cell``'s centre."""
+        n, e = grid.cell_to_ned(cell, self.cell_size_m, origin=self.start_cell)
+
+        def arrived() -> bool:
+            p = self.position_ned
+            return p is not None and math.hypot(p[0] - n, p[1] - e) <= tolerance_m
+
+        return await self._wait_for(arrived, timeout_s)
+
+    async def wait_altitude(self, altitude_m: float, tolerance_m: float, timeout_s: float) -> bool:
+        """True once the altitude is within ``tolerance_m`` of ``altitude_m``."""
+
+        def reached() -> bool:
+            alt = self.altitude_m
+            return alt is not None and abs(alt - altitude_m) <= tolerance_m
+
+        return await self._wait_for(reached, timeout_s)
+
+    async def wait_landed(self, timeout_s: float) -> bool:
+        """True once the vehicle is on the ground (or disarmed)."""
+        return await self._wait_for(lambda: not self.in_air or not self.armed, timeout_s)
+
+    # -- commands --------------------------------------------------------------------------
+    def _send(self, msg: mavlink.MAVLink_message) -> None:
+        self.link.send(msg, target_system=self.sysid)
+
+    def _command_target(self) -> tuple[int, int]:
+        return self.sysid, self.compid if self.compid is not None else 1
+
+    def _require_flavour(self, call: str) -> Flavour:
+        if self.flavour is None:
+            raise CommandError(
+                None, call, f"system {self.sysid}: no supported autopilot heartbeat yet"
+            )
+        return self.flavour
+
+    async def command(
+        self,
+        command_id: int,
+        *params: float,
+        timeout_s: float | None = None,
+        retries: int | None = None,
+        call: str | None = None,
+    ) -> int:
+        """COMMAND_LONG to the autopilot; returns MAV_RESULT_ACCEPTED.
+
+        Raises:
+            CommandError: refused, or no ack after 1 + ``retries`` attempts of ``timeout_s``.
+        """
+        return await self._commander.command(
+            command_id,
+            *params,
+            timeout_s=self.config.command_timeout_s if timeout_s is None else timeout_s,
+            retries=self.config.command_retries if retries is None else retries,
+            call=call,
+        )
+
+    async def _confirm(self, predicate: Callable[[], bool], call: str, detail: str) -> None:
+        if not await self._wait_for(predicate, self.config.mode_confirm_timeout_s):
+            raise CommandError(commands.MAV_RESULT_ACCEPTED, call, f"but {detail}")
+
+    async def set_mode(self, name: str) -> None:
+        """DO_SET_MODE to ``name`` and wait until the HEARTBEAT shows it.
+
+        Raises:
+            CommandError: unknown mode, refused, or the heartbeat never shows the mode.
+        """
+        call = f"set_mode {name}"
+        flavour = self._require_flavour(call)
+        if name not in flavour.modes:
+            raise CommandError(None, call, f"{flavour.name} has no mode {name}")
+        await self.command(
+            commands.MAV_CMD_DO_SET_MODE, *flavour.set_mode_params(name, self.armed), call=call
+        )
+        await self._confirm(
+            lambda: self.mode_name == name, call, f"heartbeat still shows {self.mode_name or '?'}"
+        )
+
+    async def arm(self) -> None:
+        """Arm and wait for the HEARTBEAT to show it."""
+        await self.command(commands.MAV_CMD_COMPONENT_ARM_DISARM, 1, call="arm")
+        await self._confirm(lambda: self.armed, "arm", "heartbeat still shows disarmed")
+
+    async def disarm(self) -> None:
+        await self.command(commands.MAV_CMD_COMPONENT_ARM_DISARM, 0, call="disarm")
+        await self._confirm(lambda: not self.armed, "disarm", "heartbeat still shows armed")
+
+    async def takeoff(self, altitude_m: float) -> None:
+        """NAV_TAKEOFF by the flavour's rule (ArduPilot: GUIDED first, altitude in param7; PX4:
+        NaN params, after arming, in any mode). Returns when accepted, not when at altitude
+        (see ``wait_altitude``)."""
+        flavour = self._require_flavour("takeoff")
+        if flavour.takeoff_mode is not None and self.mode_name != flavour.takeoff_mode:
+            await self.set_mode(flavour.takeoff_mode)
+        await self.command(
+            commands.MAV_CMD_NAV_TAKEOFF, *flavour.takeoff_params(altitude_m), call="takeoff"
+        )
+
+    async def start_offboard(self) -> None:
+        """Enter the flavour's offboard mode (PX4 OFFBOARD after the stream is running;
+        ArduPilot GUIDED). Without a target the vehicle holds where it is. Feeds the
+        watchdog for ``offboard_feed_s``: keep feeding it afterwards."""
+        flavour = self._require_flavour("start_offboard")
+        if self._stream.target is None:
+            if self.position_ned is None:
+                raise CommandError(None, "start_offboard", "no LOCAL_POSITION_NED yet")
+            n, e, d = self.position_ned
+            self._stream.set_target(Target(n, e, d))
+        self.feed_watchdog(self.config.offboard_feed_s)
+        first = self._stream.sent
+        needed = flavour.setpoints_before_offboard
+        wait_s = needed / self._stream.rate_hz + self.config.mode_confirm_timeout_s
+        if not await _poll(lambda: self._stream.sent - first >= needed, wait_s):
+            raise CommandError(None, "start_offboard", "setpoint stream did not start")
+        await self.set_mode(flavour.offboard_mode)
+
+    async def hold(self) -> None:
+        """The flavour's hold mode, then stop streaming."""
+        await self.set_mode(self._require_flavour("hold").hold_mode)
+        self.stop_stream()
+
+    async def land(self) -> None:
+        """The flavour's land mode, then stop streaming (see ``wait_landed``)."""
+        await self.set_mode(self._require_flavour("land").land_mode)
+        self.stop_stream()
+
+    async def return_to_launch(self) -> None:
+        await self.set_mode(self._require_flavour("return_to_launch").rtl_mode)
+        self.stop_stream()
+
+    # -- setpoints -------------------------------------------------------------------------
+    def set_target(
+        self,
+        cell: Cell,
+        altitude_m: float,
+        velocity_ff_ned: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        """Make ``cell``'s centre at ``altitude_m`` what the stream sends, unless the target
+        guard refuses it (then nothing changes and ``on_refused(cell, reason)`` fires)."""
+        if self.target_guard is not None:
+            reason = self.target_guard(cell)
+            if reason:
+                self.refused += 1
+                if self.on_refused is not None:
+                    self._call(self.on_refused, cell, reason)
+                return
+        n, e = grid.cell_to_ned(cell, self.cell_size_m, origin=self.start_cell)
+        self.target_cell = cell
+        self._stream.set_target(Target(n, e, -altitude_m, *velocity_ff_ned))
+
+    def feed_watchdog(self, deadline_s: float) -> None:
+        """Keep the stream alive for ``deadline_s`` more seconds; unfed, it stops."""
+        self._stream.feed(deadline_s)
+
+    def set_stream_rate(self, rate_hz: float) -> None:
+        """Wall-clock setpoint rate (mission rate x speedup), capped at ``setpoint_rate_max_hz``."""
+        self._stream.rate_hz = self._capped(rate_hz)
+
+    def stop_stream(self) -> None:
+        """Stop sending setpoints now (a deliberate stop: no watchdog event)."""
+        self._stream.stop()
+        self.target_cell = None
+
+    def _capped(self, rate_hz: float) -> float:
+        if rate_hz <= 0:
+            raise ValueError(f"setpoint rate must be positive, got {rate_hz}")
+        return min(rate_hz, self.config.setpoint_rate_max_hz)
+
+    def _send_setpoint(self, t: Target) -> None:
+        flavour = self.flavour
+        if flavour is None:
+            return
+        sysid, compid = self._command_target()
+        self._send(
+            self.link.mav.set_position_target_local_ned_encode(
+                self.link.time_boot_ms(),
+                sysid,
+                compid,
+                MAV_FRAME_LOCAL_NED,
+                flavour.setpoint_type_mask,
+                t.north_m,
+                t.east_m,
+                t.down_m,
+                t.vn_mps,
+                t.ve_mps,
+                t.vd_mps,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            )
+        )
+
+    def _watchdog_fired(self) -> None:
+        if self.on_watchdog is not None:
+            self._call(self.on_watchdog)
+
+
+async def _poll(predicate: Callable[[], bool], timeout_s: float, step_s: float = 0.005) -> bool:
+    """Wait for a condition that changes without a message (our own stream's count)."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() >= deadline:
+            return False
+        await asyncio.sleep(step_s)
+    return True
+
+
+_HANDLERS: dict[str, Callable[[Vehicle, mavlink.MAVLink_message], None]] = {
+    "HEARTBEAT": Vehicle._heartbeat,
+    "LOCAL_POSITION_NED": Vehicle._local_position,
+    "SYS_TIME": Vehicle._sys_time,
+    "SYS_STATUS": Vehicle._sys_status,
+    "BATTERY_STATUS": Vehicle._battery,
+    "EXTENDED_SYS_STATE": Vehicle._extended_sys_state,
+    "EKF_STATUS_REPORT": Vehicle._ekf_status,
+    "COMMAND_ACK": Vehicle._command_ack,
+}
