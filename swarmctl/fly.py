@@ -1,0 +1,77 @@
+"""``swarmctl fly MISSION.yaml``: fly a mission with MAVLink vehicles (docs/fly.md).
+
+With no endpoints in the mission (no fleet ``connect:`` and no ``network:``) the embedded
+``sitl_mock`` is started in-process on loopback; otherwise the controller connects to the
+vehicles the mission names. The mission loop itself is in :mod:`swarmctl.mission_loop`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import sys
+from pathlib import Path
+
+from swarmctl.errors import UserError
+from swarmctl.mission_loop import FlyOptions, fly
+
+#: Default speedup of the embedded mock: a bundled mission flies in well under a minute.
+DEFAULT_MOCK_SPEEDUP = 20.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("mission", type=Path, help="mission file (YAML)")
+    parser.add_argument(
+        "--speedup",
+        type=float,
+        default=None,
+        help="simulated seconds per wall second of the embedded mock "
+        f"(default {DEFAULT_MOCK_SPEEDUP:g}; 1 for external vehicles)",
+    )
+    parser.add_argument(
+        "--autopilot",
+        choices=("px4", "ardupilot"),
+        default="px4",
+        help="flavour of the embedded mock's vehicles (external vehicles say what they are)",
+    )
+    parser.add_argument(
+        "--logs", type=Path, default=Path("logs"), help="where the flight record goes (logs/)"
+    )
+    parser.add_argument("--no-live", action="store_true", help="plain line output, no live view")
+    parser.add_argument(
+        "--max-wall-s", type=float, default=None, help="stop the search after N wall seconds"
+    )
+    parser.add_argument(
+        "--mock-faults",
+        type=Path,
+        default=None,
+        help="fault schedule (YAML) for the embedded mock: a fault drill (docs/sitl_mock.md)",
+    )
+    parser.add_argument(
+        "--connect-timeout-s",
+        type=float,
+        default=10.0,
+        help="how long to wait for each vehicle's heartbeat and readiness (default 10)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.speedup is not None and not 0 < args.speedup <= 1000:
+        raise UserError(f"--speedup must be in (0, 1000], got {args.speedup:g}")
+    if args.max_wall_s is not None and args.max_wall_s <= 0:
+        raise UserError(f"--max-wall-s must be positive, got {args.max_wall_s:g}")
+    if args.connect_timeout_s <= 0:
+        raise UserError(f"--connect-timeout-s must be positive, got {args.connect_timeout_s:g}")
+    options = FlyOptions(
+        mission_path=args.mission,
+        speedup=args.speedup,
+        default_mock_speedup=DEFAULT_MOCK_SPEEDUP,
+        autopilot=args.autopilot,
+        logs_dir=args.logs,
+        live=not args.no_live,
+        max_wall_s=args.max_wall_s,
+        connect_timeout_s=args.connect_timeout_s,
+        mock_faults=args.mock_faults,
+        out=sys.stdout,
+    )
+    return asyncio.run(fly(options))
