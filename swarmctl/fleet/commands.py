@@ -36,8 +36,11 @@ class CommandError(Exception):
     """A command was refused or never acknowledged: ``result`` (None: no ack) and ``call``."""
 
     def __init__(self, result: int | None, call: str, detail: str = "") -> None:
-        what = "no COMMAND_ACK" if result is None else RESULT_NAMES.get(result, f"result {result}")
-        super().__init__(f"{call}: {what}" + (f" ({detail})" if detail else ""))
+        if result is None:
+            what = detail or "no COMMAND_ACK"
+        else:
+            what = RESULT_NAMES.get(result, f"result {result}") + (f" ({detail})" if detail else "")
+        super().__init__(f"{call}: {what}")
         self.result = result
         self.call = call
 

@@ -66,7 +66,7 @@ async def test_px4_offboard_streams_before_mode_switch(link):
     async with PeerAutopilot(link.local_address, PeerConfig(autopilot=12)) as peer:
         cfg = VehicleConfig(setpoint_rate_hz=50)
         async with Vehicle(link, 1, config=cfg) as v:
-            await v.wait_connected(2.0)
+            await v.wait_ready(2.0)
             await v.start_offboard()  # no target: hold where it is
             index = next(i for i, c in enumerate(peer.state.commands) if c.command == 176)
             assert peer.state.setpoints_before_command[index] >= PX4.setpoints_before_offboard
