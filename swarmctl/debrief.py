@@ -27,6 +27,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.errors import UserError
 from swarmctl.grid import Cell, ned_to_cell
+from swarmctl.planning.frontier import BLOCKED, FREE, UNKNOWN, frontier_mask
 from swarmctl.records import EventScan, TlogRecord, TlogScan, read_events, read_tlog
 from swarmctl.sensor import Scan, SensorModel, observed_cells
 
@@ -636,14 +637,9 @@ def _belief_shape_ok(belief: dict[str, Any], shape: tuple[int, int]) -> bool:
 
 
 def frontier_cells(known: np.ndarray) -> list[Cell]:
-    """Known-free cells with an unknown 8-neighbour (the paper's frontier)."""
-    unknown = np.pad(known == -1, 1, constant_values=False)
-    near = np.zeros(known.shape, dtype=bool)
-    rows, cols = known.shape
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            near |= unknown[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
-    return [(int(r), int(c)) for r, c in np.argwhere((known == 0) & near)]
+    """The planner's frontier (Eq. 23, ``planning.frontier``) of a -1/0/1 known map."""
+    state = np.select([known == 0, known == 1], [FREE, BLOCKED], UNKNOWN)
+    return [(int(r), int(c)) for r, c in np.argwhere(frontier_mask(state))]
 
 
 def _battery(packets: list[Packet], sysid: int) -> tuple[float | None, float | None]:
@@ -682,7 +678,7 @@ def _armed_time(packets: list[Packet], sysid: int, clock: Clock) -> float:
 
 
 def _report_final_cells(report: dict[str, Any] | None) -> dict[str, Cell]:
-    """Per-UAV final cells from report.json (``uavs``: {id: {final_cell}} or [{uav, final_cell}])."""
+    """Per-UAV final cells of report.json: ``uavs`` as {id: {final_cell}} or [{uav, final_cell}]."""
     if not report:
         return {}
     uavs = report.get("uavs")

@@ -21,10 +21,10 @@ from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
 from swarmctl.debrief import Debrief, frontier_cells  # noqa: E402
 
-UNKNOWN_RGB = (0.62, 0.62, 0.62)
+UNKNOWN_RGB = (160 / 255, 160 / 255, 160 / 255)
 BLOCKED_RGB = (0.0, 0.0, 0.0)
 FREE_RGB = (1.0, 1.0, 1.0)
-FRONTIER_RGB = (0.68, 0.85, 0.95)
+FRONTIER_RGB = (173 / 255, 216 / 255, 230 / 255)  # CSS "lightblue"
 VICTIM_COLOUR = "red"
 AGENT_COLOUR = "limegreen"
 TRACK_COLOURS = (

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from swarmctl.debrief import frontier_cells
 from swarmctl.grid import Cell, action_between, cell_to_ned
 from swarmctl.records import TlogWriter
 from swarmctl.sensor import SensorModel, observed_cells, scan, visible_free_cells
@@ -166,65 +167,151 @@ def build_flight(folder: Path) -> SyntheticFlight:
     def cell_at(uav: str, tick: int) -> Cell:
         n, e, _ = _position(PATHS[uav], tick, CELL_SIZE_M)
         start = PATHS[uav][0]
-        return (start[0] + math.floor(n / CELL_SIZE_M + 0.5), start[1] + math.floor(e / CELL_SIZE_M + 0.5))
+        return (
+            start[0] + math.floor(n / CELL_SIZE_M + 0.5),
+            start[1] + math.floor(e / CELL_SIZE_M + 0.5),
+        )
 
-    rec.emit("mission_start", 0.0, mission="synthetic", algorithm="gwo-iql", seed=7,
-             agents=list(PATHS), victims_total=len(VICTIMS), rows=shape[0], cols=shape[1],
-             cell_size_m=CELL_SIZE_M, starts={u: list(p[0]) for u, p in PATHS.items()},
-             speedup=SPEEDUP)
+    rec.emit(
+        "mission_start",
+        0.0,
+        mission="synthetic",
+        algorithm="gwo-iql",
+        seed=7,
+        agents=list(PATHS),
+        victims_total=len(VICTIMS),
+        rows=shape[0],
+        cols=shape[1],
+        cell_size_m=CELL_SIZE_M,
+        starts={u: list(p[0]) for u, p in PATHS.items()},
+        speedup=SPEEDUP,
+    )
     for uav in PATHS:
-        rec.emit("vehicle", 0.0, uav=uav, sysid=SYSIDS[uav], autopilot=AUTOPILOTS[uav],
-                 endpoint="udpin://127.0.0.1:14540")
+        rec.emit(
+            "vehicle",
+            0.0,
+            uav=uav,
+            sysid=SYSIDS[uav],
+            autopilot=AUTOPILOTS[uav],
+            endpoint="udpin://127.0.0.1:14540",
+        )
     for tick in range(end_tick + 1):
         t = tick * TICK_S
         whole_second = tick % 2 == 0
         if whole_second:
-            rec.send(CONTROLLER_SYSID, 190, mavlink.MAVLink_heartbeat_message(
-                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3), t)
+            rec.send(
+                CONTROLLER_SYSID,
+                190,
+                mavlink.MAVLink_heartbeat_message(
+                    mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3
+                ),
+                t,
+            )
         if tick == ARM_TICK - 1:
-            for uav, sysid in SYSIDS.items():
-                rec.send(CONTROLLER_SYSID, 190, mavlink.MAVLink_command_long_message(
-                    sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0), t)
+            for sysid in SYSIDS.values():
+                rec.send(
+                    CONTROLLER_SYSID,
+                    190,
+                    mavlink.MAVLink_command_long_message(
+                        sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+                    ),
+                    t,
+                )
         for uav, sysid in SYSIDS.items():
             path = PATHS[uav]
             flavour = AUTOPILOTS[uav]
             armed = ARM_TICK <= tick < end_tick
-            phase = (0 if tick < ARM_TICK else 1 if tick < search_start
-                     else 2 if tick < land_start else 3)
+            phase = (
+                0
+                if tick < ARM_TICK
+                else 1
+                if tick < search_start
+                else 2
+                if tick < land_start
+                else 3
+            )
             n, e, d = _position(path, tick, CELL_SIZE_M)
             if tick >= land_start:
                 d = -ALT_M * max(0.0, 1 - (tick - land_start) / CLIMB_TICKS)
             battery = round(100 - DRAIN_PCT_PER_S[uav] * max(0.0, t - ARM_TICK * TICK_S))
             if whole_second:
                 base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
-                    mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-                autopilot = (mavlink.MAV_AUTOPILOT_PX4 if flavour == "px4"
-                             else mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA)
-                rec.send(sysid, 1, mavlink.MAVLink_heartbeat_message(
-                    mavlink.MAV_TYPE_QUADROTOR, autopilot, base, MODES[flavour][phase],
-                    mavlink.MAV_STATE_ACTIVE if armed else mavlink.MAV_STATE_STANDBY, 3), t)
-                rec.send(sysid, 191, mavlink.MAVLink_heartbeat_message(
-                    mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                    mavlink.MAV_STATE_ACTIVE, 3), t)
-                rec.send(sysid, 1, mavlink.MAVLink_sys_status_message(
-                    0, 0, 0, 500, 12000, -1, battery, 0, 0, 0, 0, 0, 0), t)
-                charge = (mavlink.MAV_BATTERY_CHARGE_STATE_LOW if battery < LOW_BATTERY_PCT
-                          else mavlink.MAV_BATTERY_CHARGE_STATE_OK)
-                rec.send(sysid, 1, mavlink.MAVLink_battery_status_message(
-                    0, 0, 0, 2500, [4000] * 10, 500, -1, -1, battery, 0, charge), t)
+                    mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
+                )
+                autopilot = (
+                    mavlink.MAV_AUTOPILOT_PX4
+                    if flavour == "px4"
+                    else mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+                )
+                rec.send(
+                    sysid,
+                    1,
+                    mavlink.MAVLink_heartbeat_message(
+                        mavlink.MAV_TYPE_QUADROTOR,
+                        autopilot,
+                        base,
+                        MODES[flavour][phase],
+                        mavlink.MAV_STATE_ACTIVE if armed else mavlink.MAV_STATE_STANDBY,
+                        3,
+                    ),
+                    t,
+                )
+                rec.send(
+                    sysid,
+                    191,
+                    mavlink.MAVLink_heartbeat_message(
+                        mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+                        mavlink.MAV_AUTOPILOT_INVALID,
+                        0,
+                        0,
+                        mavlink.MAV_STATE_ACTIVE,
+                        3,
+                    ),
+                    t,
+                )
+                rec.send(
+                    sysid,
+                    1,
+                    mavlink.MAVLink_sys_status_message(
+                        0, 0, 0, 500, 12000, -1, battery, 0, 0, 0, 0, 0, 0
+                    ),
+                    t,
+                )
+                charge = (
+                    mavlink.MAV_BATTERY_CHARGE_STATE_LOW
+                    if battery < LOW_BATTERY_PCT
+                    else mavlink.MAV_BATTERY_CHARGE_STATE_OK
+                )
+                rec.send(
+                    sysid,
+                    1,
+                    mavlink.MAVLink_battery_status_message(
+                        0, 0, 0, 2500, [4000] * 10, 500, -1, -1, battery, 0, charge
+                    ),
+                    t,
+                )
                 if charge == mavlink.MAV_BATTERY_CHARGE_STATE_LOW and uav not in low_sent:
                     low_sent.add(uav)
                     rec.emit("battery", t, uav=uav, level="low", percent=battery)
-                    rec.emit("failsafe", t, uav=uav, kind="battery_low",
-                             detail=f"battery {battery} %")
-            rec.send(sysid, 1, mavlink.MAVLink_local_position_ned_message(
-                int(t * 1000), n, e, d, 0, 0, 0), t)
+                    rec.emit(
+                        "failsafe", t, uav=uav, kind="battery_low", detail=f"battery {battery} %"
+                    )
+            rec.send(
+                sysid,
+                1,
+                mavlink.MAVLink_local_position_ned_message(int(t * 1000), n, e, d, 0, 0, 0),
+                t,
+            )
             if tick == ARM_TICK:
                 rec.emit("state", t, uav=uav, **{"from": "preflight", "to": "armed"})
             if tick == search_start:
                 text = "Takeoff detected" if flavour == "px4" else "Reached takeoff altitude"
-                rec.send(sysid, 1, mavlink.MAVLink_statustext_message(
-                    mavlink.MAV_SEVERITY_INFO, text.encode()), t)
+                rec.send(
+                    sysid,
+                    1,
+                    mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_INFO, text.encode()),
+                    t,
+                )
                 rec.emit("takeoff", t, uav=uav, cell=list(path[0]))
             cell = cell_at(uav, tick)
             searching = search_start <= tick <= land_start
@@ -238,10 +325,27 @@ def build_flight(folder: Path) -> SyntheticFlight:
                     if any((v == tuple(c)) for c in visible_free_cells(blocked, cell, SENSOR)):
                         found.add(v)
                         vn, ve = cell_to_ned(v, CELL_SIZE_M, path[0])
-                        rec.send(sysid, 191, mavlink.MAVLink_landing_target_message(
-                            int(t * 1e6), VICTIMS.index(v), mavlink.MAV_FRAME_LOCAL_NED, 0, 0, 0,
-                            0, 0, vn, ve, 0.0, (1, 0, 0, 0),
-                            mavlink.LANDING_TARGET_TYPE_VISION_OTHER, 1), t)
+                        rec.send(
+                            sysid,
+                            191,
+                            mavlink.MAVLink_landing_target_message(
+                                int(t * 1e6),
+                                VICTIMS.index(v),
+                                mavlink.MAV_FRAME_LOCAL_NED,
+                                0,
+                                0,
+                                0,
+                                0,
+                                0,
+                                vn,
+                                ve,
+                                0.0,
+                                (1, 0, 0, 0),
+                                mavlink.LANDING_TARGET_TYPE_VISION_OTHER,
+                                1,
+                            ),
+                            t,
+                        )
                         rec.emit("victim_found", t, uav=uav, cell=list(v), step=step)
                 if step > 0:
                     rec.emit("arrived", t, step=step, uav=uav, cell=list(cell))
@@ -250,20 +354,63 @@ def build_flight(folder: Path) -> SyntheticFlight:
                     k = min(step + 1, len(path) - 1)
                     nxt = path[k]
                     here = path[min(step, len(path) - 1)]
-                    rec.emit("decision", t, step=step + 1, uav=uav, **{"from": list(here)},
-                             to=list(nxt), action=action_between(here, nxt))
+                    rec.emit(
+                        "decision",
+                        t,
+                        step=step + 1,
+                        uav=uav,
+                        **{"from": list(here)},
+                        to=list(nxt),
+                        action=action_between(here, nxt),
+                    )
             if whole_second or arrival:
                 s = scan(blocked, cell, SENSOR)
                 distances = list(s.distances_cm) + [65535] * (72 - len(s.distances_cm))
-                rec.send(sysid, 191, mavlink.MAVLink_obstacle_distance_message(
-                    int(t * 1e6), 0, distances, 0, SENSOR.min_distance_cm, s.max_distance_cm,
-                    SENSOR.increment_deg, SENSOR.angle_offset_deg, mavlink.MAV_FRAME_LOCAL_NED), t)
+                rec.send(
+                    sysid,
+                    191,
+                    mavlink.MAVLink_obstacle_distance_message(
+                        int(t * 1e6),
+                        0,
+                        distances,
+                        0,
+                        SENSOR.min_distance_cm,
+                        s.max_distance_cm,
+                        SENSOR.increment_deg,
+                        SENSOR.angle_offset_deg,
+                        mavlink.MAV_FRAME_LOCAL_NED,
+                    ),
+                    t,
+                )
             if searching and tick < land_start:
-                tn, te = cell_to_ned(path[min((tick - search_start) // STEP_TICKS + 1,
-                                              len(path) - 1)], CELL_SIZE_M, path[0])
-                rec.send(CONTROLLER_SYSID, 190, mavlink.MAVLink_set_position_target_local_ned_message(
-                    int(t * 1000), sysid, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x0FF8, tn, te, -ALT_M,
-                    0, 0, 0, 0, 0, 0, 0, 0), t)
+                tn, te = cell_to_ned(
+                    path[min((tick - search_start) // STEP_TICKS + 1, len(path) - 1)],
+                    CELL_SIZE_M,
+                    path[0],
+                )
+                rec.send(
+                    CONTROLLER_SYSID,
+                    190,
+                    mavlink.MAVLink_set_position_target_local_ned_message(
+                        int(t * 1000),
+                        sysid,
+                        1,
+                        mavlink.MAV_FRAME_LOCAL_NED,
+                        0x0FF8,
+                        tn,
+                        te,
+                        -ALT_M,
+                        0,
+                        0,
+                        0,
+                        0,
+                        0,
+                        0,
+                        0,
+                        0,
+                    ),
+                    t,
+                )
             if tick == 2 * ARM_TICK + 8 and uav == "uav2":
                 rec.emit("setpoint_refused", t, uav=uav, cell=[2, 5], reason="wall")
             if tick == 2 * ARM_TICK + 4 and uav == "uav1":
@@ -274,14 +421,22 @@ def build_flight(folder: Path) -> SyntheticFlight:
                 rec.emit("landed", t, uav=uav, cell=list(path[-1]))
     t_end = end_tick * TICK_S
     flight.belief_rows = ["".join("?.#"[v + 1] for v in row) for row in known]
-    frontier = [
-        [int(r), int(c)] for r, c in np.argwhere(known == 0)
-        if (known[max(0, r - 1): r + 2, max(0, c - 1): c + 2] == -1).any()
-    ]
-    rec.emit("belief", t_end, rows=flight.belief_rows, frontier=frontier,
-             victims=[list(v) for v in sorted(found)])
-    rec.emit("mission_end", t_end, reason="max_steps", victims_found=len(found), steps=steps,
-             mission_time_s=t_end)
+    frontier = [list(c) for c in frontier_cells(known)]
+    rec.emit(
+        "belief",
+        t_end,
+        rows=flight.belief_rows,
+        frontier=frontier,
+        victims=[list(v) for v in sorted(found)],
+    )
+    rec.emit(
+        "mission_end",
+        t_end,
+        reason="max_steps",
+        victims_found=len(found),
+        steps=steps,
+        mission_time_s=t_end,
+    )
     rec.close()
     flight.final_cells = {u: p[-1] for u, p in PATHS.items()}
     report = {"uavs": {u: {"final_cell": list(c)} for u, c in flight.final_cells.items()}}
@@ -299,3 +454,23 @@ def synthetic_flight(tmp_path: Path) -> SyntheticFlight:
 def shared_flight(tmp_path_factory: pytest.TempPathFactory) -> SyntheticFlight:
     """One synthetic flight for read-only tests (tests must not modify it)."""
     return build_flight(tmp_path_factory.mktemp("replay") / "synthetic-flight")
+
+
+@pytest.fixture
+def replay_cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
+    """Run ``swarmctl replay ...`` through ``swarmctl.cli.main``; returns (code, stdout, stderr).
+
+    Only the replay subcommand is wired, so these tests do not depend on the other
+    subcommands' modules importing.
+    """
+    from swarmctl import cli
+
+    monkeypatch.setattr(cli, "SUBCOMMANDS", {"replay": cli.SUBCOMMANDS["replay"]})
+
+    def run(*argv: str) -> tuple[int, str, str]:
+        capsys.readouterr()
+        code = cli.main(["replay", *argv])
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
