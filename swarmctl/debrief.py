@@ -9,8 +9,8 @@ of modes, arming and STATUSTEXT. Truncated records are read up to the last whole
 debrief says where reading stopped.
 
 Times in the debrief are mission seconds: tlog stamps are mapped onto the events' mission clock
-by a least-squares fit of the events' ``(wall, t)`` pairs (this absorbs the mock's speedup);
-without events they are seconds since the first packet.
+(anchored on ``mission_start``, scaled by its ``speedup``: see ``fit_clock``); without events
+they are seconds since the first packet.
 """
 
 from __future__ import annotations
@@ -212,20 +212,28 @@ class Clock:
 
 
 def fit_clock(events: list[dict[str, Any]], packets: list[Packet]) -> Clock:
-    """The mission clock from the events' (wall, t) pairs, or seconds since the first packet."""
-    pairs = [(e["wall"], e["t"]) for e in events if _is_num(e.get("wall")) and _is_num(e.get("t"))]
-    if pairs:
-        walls = np.array([w for w, _ in pairs], dtype=float)
-        ts = np.array([t for _, t in pairs], dtype=float)
-        if np.ptp(walls) > 0 and np.ptp(ts) > 0:
-            scale, intercept = np.polyfit(walls - walls[0], ts, 1)
-            if scale > 0:
-                return Clock(float(walls[0]), float(intercept), float(scale))
-        start = next((e for e in events if e["type"] == "mission_start"), None)
-        speedup = float(start.get("speedup", 1.0)) if start else 1.0
-        return Clock(float(walls[0]), float(ts[0]), speedup if speedup > 0 else 1.0)
-    first = packets[0].t_unix_s if packets else 0.0
-    return Clock(first, 0.0, 1.0)
+    """The mission clock of the events, or seconds since the first packet without events.
+
+    Anchored on ``mission_start`` (its ``wall`` and ``t``) with its ``speedup`` as the rate
+    (simulated time = wall time x speedup); without a speedup, a least-squares fit of all events'
+    ``(wall, t)`` pairs gives the rate.
+    """
+    timed = [e for e in events if _is_num(e.get("wall")) and _is_num(e.get("t"))]
+    if not timed:
+        first = packets[0].t_unix_s if packets else 0.0
+        return Clock(first, 0.0, 1.0)
+    start = next((e for e in timed if e["type"] == "mission_start"), timed[0])
+    anchor = Clock(float(start["wall"]), float(start["t"]), 1.0)
+    speedup = start.get("speedup")
+    if _is_num(speedup) and speedup > 0:
+        return Clock(anchor.wall0, anchor.t0, float(speedup))
+    walls = np.array([e["wall"] for e in timed], dtype=float) - anchor.wall0
+    ts = np.array([e["t"] for e in timed], dtype=float) - anchor.t0
+    if np.ptp(walls) > 0 and np.ptp(ts) > 0:
+        scale = float(np.dot(walls, ts) / np.dot(walls, walls))  # line through the anchor
+        if scale > 0:
+            return Clock(anchor.wall0, anchor.t0, scale)
+    return anchor
 
 
 def _is_num(v: Any) -> bool:
@@ -678,24 +686,15 @@ def _armed_time(packets: list[Packet], sysid: int, clock: Clock) -> float:
 
 
 def _report_final_cells(report: dict[str, Any] | None) -> dict[str, Cell]:
-    """Per-UAV final cells of report.json: ``uavs`` as {id: {final_cell}} or [{uav, final_cell}]."""
-    if not report:
+    """Per-UAV final cells from report.json (docs/report.md: ``uavs[].id``, ``final_cell``)."""
+    uavs = report.get("uavs") if report else None
+    if not isinstance(uavs, list):
         return {}
-    uavs = report.get("uavs")
-    items = (
-        uavs.items()
-        if isinstance(uavs, dict)
-        else (
-            ((u.get("uav"), u) for u in uavs if isinstance(u, dict))
-            if isinstance(uavs, list)
-            else ()
-        )
-    )
-    out = {}
-    for uav, body in items:
-        if isinstance(body, dict) and (cell := _cell(body.get("final_cell"))) is not None:
-            out[str(uav)] = cell
-    return out
+    return {
+        str(u["id"]): cell
+        for u in uavs
+        if isinstance(u, dict) and "id" in u and (cell := _cell(u.get("final_cell"))) is not None
+    }
 
 
 def _uav_summaries(

@@ -439,7 +439,13 @@ def build_flight(folder: Path) -> SyntheticFlight:
     )
     rec.close()
     flight.final_cells = {u: p[-1] for u, p in PATHS.items()}
-    report = {"uavs": {u: {"final_cell": list(c)} for u, c in flight.final_cells.items()}}
+    report = {  # the part of docs/report.md's schema 1 that replay reads
+        "schema": 1,
+        "uavs": [
+            {"id": u, "sysid": SYSIDS[u], "final_cell": list(c)}
+            for u, c in flight.final_cells.items()
+        ],
+    }
     flight.report.write_text(json.dumps(report), encoding="utf-8")
     return flight
 

@@ -182,3 +182,16 @@ def test_truncated_records_replay_up_to_the_last_whole_record(tmp_path, seed, re
     assert any(f"events.jsonl: stopped at line {lines_whole + 1}" in n for n in notes)
     assert doc["totals"]["packets"] == whole
     assert "stopped at byte" in err  # also said on stderr, once per file
+
+
+def test_clock_without_speedup_is_fitted_through_mission_start():
+    events = [
+        {"type": "mission_start", "t": 0.0, "wall": 100.0},
+        {"type": "arrived", "t": 6.0, "wall": 102.0},
+        {"type": "mission_end", "t": 30.0, "wall": 110.0},
+    ]
+    clock = debrief.fit_clock(events, [])
+    assert clock.mission_s(100.0) == 0.0
+    assert clock.mission_s(105.0) == pytest.approx(15.0)
+    with_speedup = debrief.fit_clock([{**events[0], "speedup": 4}, *events[1:]], [])
+    assert with_speedup.mission_s(105.0) == pytest.approx(20.0)
