@@ -162,9 +162,11 @@ class RateGate:
     def __init__(self, rate_hz: float) -> None:
         self.period_s = 1.0 / rate_hz
         self._next_s: float | None = None
+        # clocks in whole milliseconds land on the period up to rounding: count those as due
+        self._slack_s = self.period_s * 1e-3
 
     def due(self, t_s: float) -> bool:
-        if self._next_s is not None and t_s < self._next_s:
+        if self._next_s is not None and t_s < self._next_s - self._slack_s:
             return False
         behind = self._next_s is None or t_s - self._next_s >= self.period_s
         self._next_s = (t_s if behind else self._next_s) + self.period_s

@@ -135,6 +135,8 @@ def test_rate_gate_keeps_the_rate_and_never_bursts():
     gate = RateGate(10.0)
     ticks = [i * 0.02 for i in range(500)]  # 10 s at 50 Hz
     assert sum(gate.due(t) for t in ticks) in (100, 101)
+    ms_clock = RateGate(10.0)  # a vehicle clock in whole ms, reported exactly at the rate
+    assert all(ms_clock.due(ms / 1000.0) for ms in range(0, 5000, 100))
     coarse = RateGate(10.0)
     # ticks of 0.5 s (far coarser than the period): one message per tick, no catch-up burst
     assert [coarse.due(t * 0.5) for t in range(6)] == [True] * 6
