@@ -102,12 +102,17 @@ class World:
         return distance_field(~self.blocked_at(t_s), list(starts)) != UNREACHABLE
 
     def observable_cells(self, starts: Sequence[Cell], sensor: SensorModel) -> np.ndarray:
-        """Free cells the fleet can ever see from the starts at t=0: what "whole map" means.
+        """Free cells the fleet can see and count on: what "whole map explored" means.
+
+        These are the cells reachable from the starts at t=0 that no hazard ever blocks (fire
+        only grows and collapses stay, so a burnt or collapsed cell could never be "known
+        free" for good; without hazards this is exactly the t=0 reachable set).
 
         A ray enters cells through their faces and stops at the first wall, so every free cell
-        it shows is joined to the UAV by free, edge-adjacent cells; the cells any sensor can see
+        it shows is joined to the UAV by free, edge-adjacent cells; the cells any sensor sees
         from the reachable cells are therefore exactly the reachable cells, whatever ``sensor``
-        is (a test checks this on the bundled maps).
+        is (a test checks this on generated maps).
         """
         del sensor  # see docstring: the visible set does not depend on the sensor
-        return self.reachable(starts, 0.0)
+        ever_blocked = self.hazards.version_mask(self.hazards.n_versions - 1)
+        return self.reachable(starts, 0.0) & ~ever_blocked
