@@ -575,6 +575,7 @@ def _exploration(
     first_t = np.full(shape, np.nan)
     first_by = np.full(shape, -1, dtype=np.int32)
     last_pos: dict[int, tuple[float, float]] = {}
+    integrated: set[tuple[Cell, Scan, SensorModel]] = set()
     cm_per_cell = tie.cell_size_m * 100.0
     for p in flight.packets:
         if p.sysid not in systems or p.msg is None:
@@ -598,6 +599,9 @@ def _exploration(
             cell = ned_to_cell(*last_pos[p.sysid], tie.cell_size_m, tie.starts.get(uav, (0, 0)))
             if not (0 <= cell[0] < shape[0] and 0 <= cell[1] < shape[1]):
                 continue
+            if (cell, scan, model) in integrated:  # a repeat can reveal nothing new
+                continue
+            integrated.add((cell, scan, model))
             free, blocked = observed_cells(cell, scan, model, shape)
             t = clock.mission_s(p.t_unix_s)
             for cells, value in ((free, 0), (blocked, 1)):
