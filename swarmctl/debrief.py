@@ -380,7 +380,7 @@ def build_debrief(flight: Flight) -> Debrief:
     systems = vehicle_systems(flight)
     tie = grid_tie(flight.events)
     tracks = _tracks(flight.packets, systems, clock)
-    timeline = _tlog_timeline(flight.packets, systems, clock, with_gaps=not flight.events)
+    timeline = _tlog_timeline(flight.packets, systems, clock, tlog_only=not flight.events)
     timeline += _event_timeline(flight.events)
     timeline.sort(key=lambda e: e.t_s)
     exploration = _exploration(flight, systems, tracks, tie, clock) if tie else None
@@ -428,9 +428,12 @@ def _autopilot_name(code: int) -> str:
 
 
 def _tlog_timeline(
-    packets: list[Packet], systems: dict[int, str], clock: Clock, with_gaps: bool
+    packets: list[Packet], systems: dict[int, str], clock: Clock, tlog_only: bool
 ) -> list[TimelineEntry]:
-    """Modes, arming, STATUSTEXT and battery charge states of the vehicles, from the tlog."""
+    """Modes, arming, STATUSTEXT and battery charge states of the vehicles, from the tlog.
+
+    ``tlog_only`` (no events to say better) adds heartbeat gaps and LANDING_TARGET detections.
+    """
     out: list[TimelineEntry] = []
     mode: dict[int, str] = {}
     armed: dict[int, bool] = {}
@@ -453,7 +456,7 @@ def _tlog_timeline(
                     )
                 )
             prev = last_hb.get(p.sysid)
-            if with_gaps and prev is not None and p.t_unix_s - prev > HEARTBEAT_GAP_S:
+            if tlog_only and prev is not None and p.t_unix_s - prev > HEARTBEAT_GAP_S:
                 out.append(
                     TimelineEntry(
                         t, "heartbeat_gap", f"no heartbeat for {p.t_unix_s - prev:.1f} s", uav
@@ -475,6 +478,9 @@ def _tlog_timeline(
                     )
                 )
             armed[p.sysid] = is_armed
+        elif kind == "LANDING_TARGET" and tlog_only:
+            text = f"victim detected: target {m.target_num} at north {m.x:.1f} m, east {m.y:.1f} m"
+            out.append(TimelineEntry(t, "detection", text + " (LANDING_TARGET)", uav))
         elif kind == "STATUSTEXT":
             sev = (
                 severities[m.severity].name.removeprefix("MAV_SEVERITY_")
@@ -831,7 +837,7 @@ def to_markdown(d: Debrief) -> str:
         "## Per UAV",
         "",
         "| UAV | sysid | autopilot | distance (m) | flight time (s) | cells discovered "
-        "| victims | battery used (%) | final cell |",
+        "| victims | battery used (%) | final cell (or local NED, m) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for u in d.uavs:

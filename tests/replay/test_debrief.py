@@ -146,6 +146,9 @@ def test_tlog_alone_gives_modes_and_local_trajectories(tmp_path, shared_flight, 
     kinds = {e["kind"] for e in doc["timeline"]}
     assert {"mode", "armed", "disarmed", "statustext"} <= kinds
     assert "victim_found" not in kinds
+    detections = [e["uav"] for e in doc["timeline"] if e["kind"] == "detection"]
+    assert sorted(detections) == ["sys1", "sys2"]  # one LANDING_TARGET each
+    assert "heartbeat_gap" not in kinds
     ends = {u["uav"]: u["final_ned_m"] for u in doc["uavs"]}
     for name, uav in (("sys1", "uav1"), ("sys2", "uav2")):
         start, end = PATHS[uav][0], PATHS[uav][-1]
@@ -195,3 +198,20 @@ def test_clock_without_speedup_is_fitted_through_mission_start():
     assert clock.mission_s(105.0) == pytest.approx(15.0)
     with_speedup = debrief.fit_clock([{**events[0], "speedup": 4}, *events[1:]], [])
     assert with_speedup.mission_s(105.0) == pytest.approx(20.0)
+
+
+def test_heartbeat_gap_shows_in_a_tlog_without_events(tmp_path, shared_flight):
+    """Dropping sysid 1 from wall s 4..9 (its heartbeats come every 0.5 s) leaves a 5.5 s gap."""
+    from swarmctl.records import TlogWriter, read_tlog
+
+    records = read_tlog(shared_flight.tlog).records
+    t0 = records[0].t_unix_s
+    with TlogWriter(tmp_path / "gap.tlog") as w:
+        for r in records:
+            dropped = 4.0 <= r.t_unix_s - t0 < 9.0 and r.packet[5] == 1  # v2 header sysid
+            if not dropped:
+                w.write(r.packet, r.t_unix_s)
+    d = debrief.build_debrief(debrief.load_flight(tmp_path / "gap.tlog"))
+    gaps = [e for e in d.timeline if e.kind == "heartbeat_gap"]
+    assert [g.uav for g in gaps] == ["sys1"]
+    assert gaps[0].text == "no heartbeat for 5.5 s"
