@@ -5,7 +5,7 @@ description: >
 world:
   map: ../maps/road-1.map
   cell_size_m: 2.0
-  victims: [[53, 56], [61, 33], [35, 57], [45, 26]]
+  victims: [[53, 56], [61, 33], [36, 58], [21, 40]]
 fleet:
   - {id: uav1, start: [1, 1]}
   - {id: uav2, start: [1, 2]}

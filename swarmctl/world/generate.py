@@ -209,7 +209,7 @@ def _maze(p: MazeParams, rng: np.random.Generator) -> np.ndarray:
 def _street_bands(length: int, street: int, lo: int, hi: int,
                   rng: np.random.Generator) -> list[tuple[int, int]]:
     """Street intervals ``[start, end)`` along one axis: a street at each edge (inside the
-    border) and blocks of ``lo..hi`` cells between; leftover cells widen the last block."""
+    border) and blocks of ``lo..hi`` cells between (the last one up to ``hi + lo + street``)."""
     bands = [(1, 1 + street)]
     pos = 1 + street
     while True:
@@ -218,11 +218,11 @@ def _street_bands(length: int, street: int, lo: int, hi: int,
             break
         bands.append((pos + block, pos + block + street))
         pos += block + street
-    if pos < length - 1:  # move the last street to the far edge
-        if len(bands) > 1 and length - 1 - street - bands[-2][1] <= hi + lo + street:
-            bands[-1] = (length - 1 - street, length - 1)
-        else:
-            bands.append((length - 1 - street, length - 1))
+    leftover = length - 1 - pos
+    if leftover >= lo + street:  # room for one more block and a street at the far edge
+        bands.append((length - 1 - street, length - 1))
+    elif leftover > 0:  # too small for a block: widen the last block instead
+        bands[-1] = (length - 1 - street, length - 1)
     return bands
 
 
