@@ -33,6 +33,8 @@ class PeerConfig:
     ready: bool = True
     ack_delay_s: float = 0.0
     drop_first_acks: int = 0  # ignore this many commands (tests retries)
+    signing_key: bytes | None = None  # sign everything sent; accept only signed packets
+    mavlink1: bool = False  # send MAVLink 1 frames (cannot be signed)
 
 
 @dataclass
@@ -46,6 +48,8 @@ class PeerState:
     #: setpoints received before each command, in command order
     setpoints_before_command: list[int] = field(default_factory=list)
     heartbeats_from_gcs: int = 0
+    signed_from_gcs: int = 0
+    refused_from_gcs: int = 0
 
 
 class PeerAutopilot(asyncio.DatagramProtocol):
@@ -60,6 +64,11 @@ class PeerAutopilot(asyncio.DatagramProtocol):
         self.companion_mav = mavlink.MAVLink(None, self.config.sysid, 191)
         self.parser = mavlink.MAVLink(None, 0, 0)
         self.parser.robust_parsing = True
+        if self.config.signing_key is not None:
+            for mav in (self.mav, self.companion_mav, self.parser):
+                mav.signing.secret_key = self.config.signing_key
+                mav.signing.sign_outgoing = True
+                mav.signing.timestamp = int((time.time() - 1420070400) * 100_000)
         self.transport: asyncio.DatagramTransport | None = None
         self.silent = False  # stop sending everything (link loss)
         self._tasks: list[asyncio.Task[None]] = []
@@ -87,7 +96,7 @@ class PeerAutopilot(asyncio.DatagramProtocol):
         if self.silent or self.transport is None:
             return
         mav = mav or self.mav
-        self.transport.sendto(msg.pack(mav), self.remote)
+        self.transport.sendto(msg.pack(mav, force_mavlink1=self.config.mavlink1), self.remote)
         mav.seq = (mav.seq + 1) % 256
 
     async def _every(self, period_s: float, fn) -> None:
@@ -136,6 +145,10 @@ class PeerAutopilot(asyncio.DatagramProtocol):
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
         for msg in self.parser.parse_buffer(data) or []:
             kind = msg.get_type()
+            if kind == "BAD_DATA":
+                self.state.refused_from_gcs += msg.reason == "Invalid signature"
+                continue
+            self.state.signed_from_gcs += bool(getattr(msg, "_signed", False))
             if kind == "HEARTBEAT":
                 self.state.heartbeats_from_gcs += 1
             elif kind == "COMMAND_LONG" and msg.target_system == self.config.sysid:
