@@ -9,8 +9,8 @@ of modes, arming and STATUSTEXT. Truncated records are read up to the last whole
 debrief says where reading stopped.
 
 Times in the debrief are mission seconds: tlog stamps are mapped onto the events' mission clock
-(anchored on ``mission_start``, scaled by its ``speedup``: see ``fit_clock``); without events
-they are seconds since the first packet.
+(``fit_clock``), so packets before the mission clock started (preflight) get negative times;
+without events they are seconds since the first packet.
 """
 
 from __future__ import annotations
@@ -212,28 +212,30 @@ class Clock:
 
 
 def fit_clock(events: list[dict[str, Any]], packets: list[Packet]) -> Clock:
-    """The mission clock of the events, or seconds since the first packet without events.
+    """The events' mission clock, or seconds since the first packet without events.
 
-    Anchored on ``mission_start`` (its ``wall`` and ``t``) with its ``speedup`` as the rate
-    (simulated time = wall time x speedup); without a speedup, a least-squares fit of all events'
-    ``(wall, t)`` pairs gives the rate.
+    ``fly`` stamps events with vehicle time since the end of preflight, and with 0 before that,
+    so the clock is anchored on the events whose ``t`` has started running: the rate is the
+    ``mission_start`` speedup (simulated time = wall time x speedup; without one, a fit of those
+    events' ``(wall, t)``), the origin the median of their ``wall - t / rate``.
     """
     timed = [e for e in events if _is_num(e.get("wall")) and _is_num(e.get("t"))]
     if not timed:
-        first = packets[0].t_unix_s if packets else 0.0
-        return Clock(first, 0.0, 1.0)
+        return Clock(packets[0].t_unix_s if packets else 0.0, 0.0, 1.0)
     start = next((e for e in timed if e["type"] == "mission_start"), timed[0])
-    anchor = Clock(float(start["wall"]), float(start["t"]), 1.0)
+    running = [e for e in timed if e["t"] > start["t"]]
+    walls = np.array([e["wall"] for e in running], dtype=float)
+    ts = np.array([e["t"] for e in running], dtype=float)
     speedup = start.get("speedup")
     if _is_num(speedup) and speedup > 0:
-        return Clock(anchor.wall0, anchor.t0, float(speedup))
-    walls = np.array([e["wall"] for e in timed], dtype=float) - anchor.wall0
-    ts = np.array([e["t"] for e in timed], dtype=float) - anchor.t0
-    if np.ptp(walls) > 0 and np.ptp(ts) > 0:
-        scale = float(np.dot(walls, ts) / np.dot(walls, walls))  # line through the anchor
-        if scale > 0:
-            return Clock(anchor.wall0, anchor.t0, scale)
-    return anchor
+        scale = float(speedup)
+    elif len(running) >= 2 and np.ptp(walls) > 0 and np.ptp(ts) > 0:
+        scale = float(np.polyfit(walls - walls[0], ts, 1)[0])
+    else:
+        scale = 1.0
+    if not running or scale <= 0:
+        return Clock(float(start["wall"]), float(start["t"]), scale if scale > 0 else 1.0)
+    return Clock(float(np.median(walls - ts / scale)), 0.0, scale)
 
 
 def _is_num(v: Any) -> bool:

@@ -187,17 +187,19 @@ def test_truncated_records_replay_up_to_the_last_whole_record(tmp_path, seed, re
     assert "stopped at byte" in err  # also said on stderr, once per file
 
 
-def test_clock_without_speedup_is_fitted_through_mission_start():
+def test_mission_clock_starts_when_event_times_start_running():
+    # fly stamps preflight events with t = 0; its clock starts at wall 102 and runs at x2
     events = [
-        {"type": "mission_start", "t": 0.0, "wall": 100.0},
-        {"type": "arrived", "t": 6.0, "wall": 102.0},
-        {"type": "mission_end", "t": 30.0, "wall": 110.0},
+        {"type": "mission_start", "t": 0.0, "wall": 100.0, "speedup": 2.0},
+        {"type": "vehicle", "t": 0.0, "wall": 100.5},
+        {"type": "arrived", "t": 6.0, "wall": 105.0},
+        {"type": "mission_end", "t": 20.0, "wall": 112.0},
     ]
     clock = debrief.fit_clock(events, [])
-    assert clock.mission_s(100.0) == 0.0
-    assert clock.mission_s(105.0) == pytest.approx(15.0)
-    with_speedup = debrief.fit_clock([{**events[0], "speedup": 4}, *events[1:]], [])
-    assert with_speedup.mission_s(105.0) == pytest.approx(20.0)
+    assert clock.mission_s(104.0) == pytest.approx(4.0)
+    assert clock.mission_s(101.0) == pytest.approx(-2.0)  # preflight: before the clock ran
+    fitted = debrief.fit_clock([{**events[0], "speedup": None}, *events[1:]], [])
+    assert fitted.scale == pytest.approx(2.0) and fitted.mission_s(104.0) == pytest.approx(4.0)
 
 
 def test_heartbeat_gap_shows_in_a_tlog_without_events(tmp_path, shared_flight):
