@@ -1,0 +1,247 @@
+"""``MockFleet``: N mock vehicles, their sockets and one physics tick on the running loop.
+
+Simulated time is wall time x ``speedup`` from ``start()``. Each tick (``tick_hz`` per wall
+second) steps every vehicle, sends the telemetry due, then runs ``on_tick`` callbacks
+(perception, faults) with the same simulated time.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import socket
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO, Any
+
+from sitl_mock import geo
+from sitl_mock.config import MockConfig
+from sitl_mock.flavours import FLAVOURS
+from sitl_mock.link import UdpPort
+from sitl_mock.vehicle import Vehicle, VehicleEnv
+from swarmctl.errors import UserError
+
+DEFAULT_BATTERY_CAPACITY_S = 1800.0
+
+
+def parse_network(spec: str, flag: str = "--network") -> tuple[str, int]:
+    """``udp:HOST:PORT`` -> (host, port); a UserError naming ``flag`` otherwise."""
+    parts = spec.split(":")
+    if len(parts) != 3 or parts[0] != "udp" or not parts[1]:
+        raise UserError(f"{flag}: expected udp:HOST:PORT, got {spec!r}")
+    try:
+        port = int(parts[2])
+    except ValueError:
+        raise UserError(f"{flag}: port must be a number, got {parts[2]!r}") from None
+    if not 0 < port < 65536:
+        raise UserError(f"{flag}: port must be 1..65535, got {port}")
+    return parts[1], port
+
+
+def free_udp_ports(host: str, count: int) -> list[int]:
+    """``count`` distinct UDP ports free on ``host`` right now (held open while choosing)."""
+    socks = []
+    try:
+        for _ in range(count):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind((host, 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+class MockFleet:
+    """The in-process mock (see module doc). Use as ``async with MockFleet(config) as fleet``.
+
+    Attributes:
+        vehicles: the ``Vehicle`` objects, in fleet order.
+        endpoints: per vehicle, the pymavlink connection string a client listens on
+            (``udpin:HOST:PORT``; with ``network`` the same string for all).
+        on_tick: callbacks ``fn(t_sim)`` run after every physics tick.
+        world / mission / speedup: what the fleet simulates.
+    """
+
+    def __init__(self, config: MockConfig) -> None:
+        self.config = config
+        self.mission = config.mission
+        self.world = getattr(config.mission, "world", None)
+        self.speedup = float(config.speedup)
+        self.flavour = FLAVOURS[config.autopilot]
+        self.on_tick: list[Callable[[float], None]] = []
+        self.perception: Any = None
+        self.ticks = 0
+        self.sent = 0
+        self._t0: float | None = None
+        self._ports: list[UdpPort] = []
+        self._task: asyncio.Task[None] | None = None
+        self._log_file: IO[str] | None = None
+        self._network = parse_network(config.network) if config.network else None
+        self.vehicles: list[Vehicle] = self._build_vehicles()
+        self._by_sysid = {v.sysid: v for v in self.vehicles}
+        self.endpoints: list[str] = []
+
+    # -- construction ----------------------------------------------------------------------
+    def _build_vehicles(self) -> list[Vehicle]:
+        m = self.mission
+        cfg = self.config
+        if m is not None:
+            entries = [(e.sysid if e.sysid is not None else i + 1, tuple(e.start))
+                       for i, e in enumerate(m.fleet)]
+            o = m.origin
+            origin = (o.lat_deg, o.lon_deg, o.alt_m) if o is not None else geo.DEFAULT_ORIGIN
+            env_kw = dict(
+                cell_size_m=float(m.cell_size_m), origin=origin, gps_denied=bool(m.gps_denied),
+                battery_capacity_s=float(m.battery.capacity_s),
+                battery_low_fraction=float(m.battery.low_fraction),
+                battery_critical_fraction=float(m.battery.critical_fraction),
+                takeoff_alt_m=float(m.flight.altitude_m),
+            )
+        else:
+            entries = [(i + 1, (0, i)) for i in range(cfg.count)]
+            env_kw = dict(
+                cell_size_m=cfg.cell_size_m, origin=geo.DEFAULT_ORIGIN, gps_denied=False,
+                battery_capacity_s=DEFAULT_BATTERY_CAPACITY_S, battery_low_fraction=None,
+                battery_critical_fraction=None, takeoff_alt_m=None,
+            )
+        env = VehicleEnv(**env_kw, ekf_align_s=cfg.ekf_align_s, signing_key=cfg.signing_key,
+                         clock=self.clock, log=self.log)
+        vehicles = []
+        for i, (sysid, start) in enumerate(entries):
+            vehicles.append(Vehicle(sysid, start, self.flavour, env, self._sender(i)))
+        return vehicles
+
+    def _sender(self, index: int) -> Callable[[bytes], None]:
+        def send(data: bytes) -> None:
+            ports = self._ports
+            if ports:
+                ports[0 if self._network else index].send(data)
+                self.sent += 1
+
+        return send
+
+    # -- time and log ----------------------------------------------------------------------
+    def clock(self) -> float:
+        """Simulated seconds since start (0 before)."""
+        if self._t0 is None:
+            return 0.0
+        return (time.monotonic() - self._t0) * self.speedup
+
+    def log(self, event: str, **fields: Any) -> None:
+        """One JSON line in the mock's own log (``MockConfig.log_path``), flushed."""
+        if self._log_file is None:
+            return
+        record = {"wall": round(time.time(), 6), "t": round(self.clock(), 4), "event": event}
+        record.update(fields)
+        self._log_file.write(json.dumps(record, default=str) + "\n")
+        self._log_file.flush()
+
+    @property
+    def handled(self) -> int:
+        """Incoming messages the vehicles acted on."""
+        return sum(v.handled for v in self.vehicles)
+
+    # -- lifecycle -------------------------------------------------------------------------
+    async def start(self) -> None:
+        """Open the sockets, install perception and faults, start the tick."""
+        cfg = self.config
+        if cfg.log_path is not None:
+            path = Path(cfg.log_path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self._log_file = open(path, "a", encoding="utf-8")  # noqa: SIM115
+        try:
+            await self._open_ports()
+        except OSError as exc:
+            self.close()
+            raise UserError(f"cannot open UDP sockets: {exc.strerror or exc}") from None
+        self._t0 = time.monotonic()
+        if self.mission is not None:
+            from sitl_mock import perception
+
+            self.perception = perception.install(self)
+        if cfg.faults is not None:
+            from sitl_mock import faults
+
+            faults.as_schedule(cfg.faults).attach(self)
+        self.log("start", vehicles=len(self.vehicles), autopilot=self.flavour.name,
+                 endpoints=self.endpoints, speedup=self.speedup)
+        self._task = asyncio.create_task(self._run(), name="sitl_mock tick")
+
+    async def _open_ports(self) -> None:
+        host = self.config.host
+        if self._network is not None:
+            port = UdpPort(self._network, self._route_network)
+            await port.open(self._network[0])
+            self._ports = [port]
+            self.endpoints = [f"udpin:{self._network[0]}:{self._network[1]}"] * len(self.vehicles)
+            return
+        n = len(self.vehicles)
+        base = self.config.base_port
+        targets = free_udp_ports(host, n) if base == 0 else [base + i for i in range(n)]
+        for v, target in zip(self.vehicles, targets, strict=True):
+            port = UdpPort((host, target), v.link.deliver)
+            await port.open(host)
+            self._ports.append(port)
+        self.endpoints = [f"udpin:{host}:{t}" for t in targets]
+
+    def _route_network(self, frame: bytes, msg: Any) -> None:
+        tsys = getattr(msg, "target_system", 0) if msg is not None else 0
+        if tsys == 0:
+            for v in self.vehicles:
+                v.link.deliver(frame, msg)
+        else:
+            v = self._by_sysid.get(tsys)
+            if v is not None:
+                v.link.deliver(frame, msg)
+
+    async def _run(self) -> None:
+        loop = asyncio.get_running_loop()
+        period = 1.0 / self.config.tick_hz
+        last = 0.0
+        deadline = loop.time()
+        world = self.world
+        while True:
+            t = self.clock()
+            dt = t - last
+            last = t
+            blocked = world.blocked_at(t) if world is not None else None
+            for v in self.vehicles:
+                for msg in v.step(t, dt, blocked):
+                    v.send(msg)
+            for fn in self.on_tick:
+                fn(t)
+            self.ticks += 1
+            deadline += period
+            delay = deadline - loop.time()
+            if delay < -period:  # fell behind: do not burst to catch up
+                deadline = loop.time()
+                delay = 0.0
+            await asyncio.sleep(max(0.0, delay))
+
+    async def stop(self) -> None:
+        """Stop the tick and close the sockets and the log."""
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
+        self.log("stop", ticks=self.ticks, sent=self.sent, handled=self.handled)
+        self.close()
+
+    def close(self) -> None:
+        for p in self._ports:
+            p.close()
+        self._ports = []
+        if self._log_file is not None:
+            self._log_file.close()
+            self._log_file = None
+
+    async def __aenter__(self) -> MockFleet:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.stop()

@@ -1,0 +1,142 @@
+"""UDP transport for the vehicles: per-vehicle endpoints like PX4 SITL, or one shared network.
+
+Every datagram a vehicle sends or receives passes through ``VehicleLink``, where an optional
+``shaper`` (faults: delay, loss, corruption) decides what happens to it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable
+from typing import Any, Protocol
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from sitl_mock.signing import split_frames, timestamp_now
+
+Address = tuple[str, int]
+
+
+class Shaper(Protocol):
+    """Link shaping hook: (delay_wall_s, data) pairs to deliver; an empty list drops."""
+
+    def outgoing(self, data: bytes, t_sim: float) -> list[tuple[float, bytes]]: ...
+
+    def incoming(self, data: bytes, t_sim: float) -> list[tuple[float, bytes]]: ...
+
+
+class Packer:
+    """Frames for one (system, component): its own sequence numbers, signed when keyed."""
+
+    def __init__(self, sysid: int, compid: int, key: bytes | None) -> None:
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self._signed = key is not None
+        if key is not None:
+            self.mav.signing.secret_key = key
+            self.mav.signing.sign_outgoing = True
+            self.mav.signing.timestamp = timestamp_now()
+
+    def pack(self, msg: mavlink.MAVLink_message) -> bytes:
+        mav = self.mav
+        if self._signed:  # keep the signing clock on wall time: late joiners accept our stream
+            mav.signing.timestamp = max(mav.signing.timestamp, timestamp_now())
+        buf = msg.pack(mav)
+        mav.seq = (mav.seq + 1) & 0xFF
+        return buf
+
+
+class VehicleLink:
+    """One vehicle's view of its link: sends through the shaper, delivers frames to a receiver."""
+
+    def __init__(self, send_raw: Callable[[bytes], None], clock: Callable[[], float]) -> None:
+        self.shaper: Shaper | None = None
+        self._send_raw = send_raw
+        self._clock = clock
+        self.receiver: Callable[[bytes, Any], None] | None = None
+        self.sent_packets = 0
+        self.received_packets = 0
+
+    def send(self, data: bytes) -> None:
+        self.sent_packets += 1
+        if self.shaper is None:
+            self._send_raw(data)
+            return
+        loop = asyncio.get_running_loop()
+        for delay, d in self.shaper.outgoing(data, self._clock()):
+            if delay <= 0:
+                self._send_raw(d)
+            else:
+                loop.call_later(delay, self._send_raw, d)
+
+    def deliver(self, frame: bytes, msg: Any) -> None:
+        """A frame for this vehicle arrived (``msg`` is its decoding, or None if undecodable)."""
+        self.received_packets += 1
+        if self.receiver is None:
+            return
+        if self.shaper is None:
+            self.receiver(frame, msg)
+            return
+        loop = asyncio.get_running_loop()
+        for delay, d in self.shaper.incoming(frame, self._clock()):
+            if delay <= 0:
+                self.receiver(d, None if d != frame else msg)
+            else:
+                loop.call_later(delay, self.receiver, d, None)
+
+
+class _Datagrams(asyncio.DatagramProtocol):
+    def __init__(self, on_datagram: Callable[[bytes, Address], None]) -> None:
+        self._on = on_datagram
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self.transport = transport  # type: ignore[assignment]
+
+    def datagram_received(self, data: bytes, addr: Address) -> None:
+        self._on(data, addr)
+
+    def error_received(self, exc: Exception) -> None:  # ICMP port unreachable: nobody listens yet
+        pass
+
+
+class UdpPort:
+    """One UDP socket on an ephemeral local port that talks to ``remote`` and then answers
+    whoever talks to it (like PX4's udp link), routing decoded frames with ``route``."""
+
+    def __init__(self, remote: Address, route: Callable[[bytes, Any], None]) -> None:
+        self.remote = remote
+        self._route = route
+        self._proto: _Datagrams | None = None
+        self._parser = mavlink.MAVLink(None)
+        self.datagrams_in = 0
+
+    async def open(self, bind_host: str) -> None:
+        loop = asyncio.get_running_loop()
+        _, proto = await loop.create_datagram_endpoint(
+            lambda: _Datagrams(self._on_datagram), local_addr=(bind_host, 0)
+        )
+        self._proto = proto
+
+    @property
+    def local_address(self) -> Address:
+        assert self._proto is not None and self._proto.transport is not None
+        return self._proto.transport.get_extra_info("sockname")[:2]
+
+    def send(self, data: bytes) -> None:
+        if self._proto is not None and self._proto.transport is not None:
+            self._proto.transport.sendto(data, self.remote)
+
+    def close(self) -> None:
+        if self._proto is not None and self._proto.transport is not None:
+            self._proto.transport.close()
+        self._proto = None
+
+    def _on_datagram(self, data: bytes, addr: Address) -> None:
+        self.datagrams_in += 1
+        self.remote = addr
+        for frame in split_frames(data):
+            try:
+                msg = self._parser.decode(bytearray(frame))
+            except mavlink.MAVError:
+                msg = None
+            self._route(frame, msg)
