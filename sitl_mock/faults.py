@@ -39,7 +39,7 @@ KIND_KEYS: dict[str, tuple[str, ...]] = {
     "latency": ("direction", "ms", "jitter_ms", "from_s", "at_s", "to_s"),
     "link_cut": ("from_s", "at_s", "to_s"),
     "motor_failure": ("at_s",),
-    "battery_critical": ("at_s", "fraction"),
+    "battery_critical": ("at_s",),
     "sensor_dropout": ("from_s", "at_s", "to_s"),
     "gps_loss": ("from_s", "at_s", "to_s"),
 }
@@ -67,7 +67,6 @@ class Fault:
         percent: packet loss probability, percent.
         latency_ms: added one-way delay, simulated milliseconds.
         jitter_ms: latency varies uniformly within +- this, simulated milliseconds.
-        fraction: battery_critical: the battery level set (None = half the critical level).
         where: ``path:line`` of its definition, for messages.
     """
 
@@ -79,7 +78,6 @@ class Fault:
     percent: float = 0.0
     latency_ms: float = 0.0
     jitter_ms: float = 0.0
-    fraction: float | None = None
     where: str = "faults"
 
     def __post_init__(self) -> None:
@@ -98,8 +96,6 @@ class Fault:
             raise bad(f"start time must not be negative, got {self.start_s:g}")
         if self.end_s is not None and self.end_s <= self.start_s:
             raise bad(f"to_s: must be after the start ({self.start_s:g} s), got {self.end_s:g}")
-        if self.fraction is not None and not 0.0 <= self.fraction <= 1.0:
-            raise bad(f"fraction: must be 0..1, got {self.fraction:g}")
 
     @property
     def instant(self) -> bool:
@@ -217,7 +213,7 @@ class FaultSchedule:
         elif fault.kind == "motor_failure":
             vehicle.fail_motor("motor failure (injected fault)")
         elif fault.kind == "battery_critical":
-            vehicle.set_battery_fraction(self._critical_fraction(fault))
+            vehicle.set_battery_fraction(_just_above_critical(vehicle))
         elif fault.kind == "sensor_dropout":
             self._fleet.perception.suppressed.add(vehicle.sysid)
         elif fault.kind == "gps_loss":
@@ -234,18 +230,23 @@ class FaultSchedule:
         vehicle.statustext(_SEVERITY_WARNING, f"fault end: {fault.kind}")
         self._log("fault_end", run, t_sim)
 
-    def _critical_fraction(self, fault: Fault) -> float:
-        if fault.fraction is not None:
-            return fault.fraction
-        mission = getattr(self._fleet, "mission", None)
-        critical = mission.battery.critical_fraction if mission is not None else 0.10
-        return critical / 2.0
-
     def _log(self, event: str, run: _Run, t_sim: float) -> None:
         fault = run.fault
         self._fleet.log(
             event, kind=fault.kind, sysid=run.vehicle.sysid, t_s=round(t_sim, 3), where=fault.where
         )
+
+
+def _just_above_critical(vehicle: Any) -> float:
+    """A charge the vehicle's own drain takes below its critical threshold on its next tick.
+
+    Setting the charge does not fire a battery failsafe on the mock (only crossing a level
+    does), so the fault puts the battery a hair above the level and lets the vehicle cross it:
+    the flavour's critical-battery action then happens exactly as in flight.
+    """
+    levels = [b for b in vehicle.flavour.battery if b.level == "critical"]
+    threshold = vehicle.params[levels[0].threshold_param] if levels else 0.0
+    return min(1.0, threshold + 1e-9)
 
 
 def as_schedule(faults: str | Path | FaultSchedule) -> FaultSchedule:
@@ -350,7 +351,6 @@ def _fault(node: yaml.Node, source: str, key: str) -> Fault:
         percent=value("percent", float, 0.0),
         latency_ms=value("ms", float, 0.0),
         jitter_ms=value("jitter_ms", float, 0.0),
-        fraction=value("fraction", float),
         where=fault_where,
     )
 
