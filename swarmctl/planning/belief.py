@@ -81,14 +81,10 @@ class BeliefMap:
         """After integrating the scan taken at ``cell``: any frontier bordering ``cell`` is still
         unknown although a UAV stands next to it (smoke, too short a range), so it is
         blacklisted rather than chased forever."""
-        for f in self.frontier_goals(self.graph.index(cell)):
-            self.blacklist.add(f)
-
-    def frontier_goals(self, u: int) -> list[int]:
-        """Frontier cells (not blacklisted) observed by standing on flat cell ``u``."""
         front = self.frontier.cells
-        bl = self.blacklist
-        return [f for f in self.graph.faces[u] if f in front and f not in bl]
+        for f in self.graph.faces[self.graph.index(cell)]:
+            if f in front:
+                self.blacklist.add(f)
 
     def is_free(self, cell: Cell) -> bool:
         return self.cells[self.graph.index(cell)] == FREE

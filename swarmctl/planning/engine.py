@@ -278,9 +278,32 @@ class MissionEngine:
         belief = self.belief
         if not belief.frontier.cells - belief.blacklist:
             return False
+        if any(self._route_reaches_frontier(a) for a in self.live):
+            return True
         starts = [belief.graph.index(self.positions[a]) for a in self.live]
-        found = search(belief.graph, belief.cells, FREE, starts, belief.frontier_goals, 1)
+        found = search(
+            belief.graph, belief.cells, FREE, starts, belief.frontier.cells, 1, (), belief.blacklist
+        )
         return bool(found.goals)
+
+    def _route_reaches_frontier(self, agent: str) -> bool:
+        """The planner's current route of ``agent`` is still admissible on the belief and ends
+        next to a live frontier: a cheap proof that a frontier is reachable."""
+        route = self.planner.route_of(agent)
+        if route is None:
+            return False
+        target, path = route
+        belief = self.belief
+        if target not in belief.frontier.cells or target in belief.blacklist or not path:
+            return False
+        graph = belief.graph
+        here = self.positions[agent]
+        for i in path:
+            nxt = graph.cell(i)
+            if nxt != here and not belief.move_allowed(here, nxt):
+                return False
+            here = nxt
+        return target in graph.faces[path[-1]]
 
     def _check_done(self) -> None:
         cfg = self.config

@@ -12,9 +12,11 @@ from swarmctl.planning.view import PlannerView
 
 
 class FrontierPlanner(Planner):
-    """Subclasses implement :meth:`choose`; ``candidates`` frontiers are offered (0 = all)."""
+    """Subclasses implement :meth:`choose`; the ``candidates`` nearest frontiers (0 = all) no
+    more than ``slack`` steps beyond the nearest one are offered."""
 
     candidates = 0
+    slack = -1  # candidates at most this many steps beyond the nearest (-1 = any)
 
     def __init__(self) -> None:
         self.nav = Navigator()
@@ -31,12 +33,15 @@ class FrontierPlanner(Planner):
         out = {}
         for agent in view.order:
             here = view.positions[agent]
-            nxt = self.nav.next_cell(agent, view, self.choose, self.candidates)
+            nxt = self.nav.next_cell(agent, view, self.choose, self.candidates, self.slack)
             out[agent] = action_between(here, nxt)
         return out
 
     def remove(self, agent: str) -> None:
         self.nav.drop(agent)
+
+    def route_of(self, agent: str) -> tuple[int, list[int]] | None:
+        return self.nav.route_of(agent)
 
     def target_of(self, agent: str) -> Cell | None:
         return self.nav.target_of(self._cols, agent)

@@ -45,20 +45,35 @@ class Navigator:
         route = self.routes.get(agent)
         return None if route is None else divmod(route.target, view_cols)
 
+    def route_of(self, agent: str) -> tuple[int, list[int]] | None:
+        route = self.routes.get(agent)
+        return None if route is None else (route.target, route.path)
+
     def other_targets(self, agent: str) -> list[int]:
         return [r.target for a, r in self.routes.items() if a != agent]
 
     def search(
-        self, view: PlannerView, agent: str, k: int, avoid_others: bool = False
+        self, view: PlannerView, agent: str, k: int, slack: int = -1, avoid_others: bool = False
     ) -> SearchResult:
-        """Nearest ``k`` (0 = all) reachable, non-blacklisted frontiers of ``agent``."""
+        """Nearest ``k`` (0 = all) reachable, non-blacklisted frontiers of ``agent``, no farther
+        than ``slack`` steps beyond the nearest (-1 = any distance)."""
         belief = view.belief
         graph = belief.graph
         avoid: set[int] = set()
         if avoid_others:
             avoid = {graph.index(c) for c in view.others(agent)}
         start = graph.index(view.positions[agent])
-        return search(graph, belief.cells, FREE, [start], belief.frontier_goals, k, avoid)
+        return search(
+            graph,
+            belief.cells,
+            FREE,
+            [start],
+            belief.frontier.cells,
+            k,
+            avoid,
+            belief.blacklist,
+            slack=slack,
+        )
 
     def _follow(self, agent: str, view: PlannerView) -> int | None:
         route = self.routes.get(agent)
@@ -80,7 +95,9 @@ class Navigator:
             return None
         return route.path[0]
 
-    def next_cell(self, agent: str, view: PlannerView, choose: Chooser, k: int) -> Cell:
+    def next_cell(
+        self, agent: str, view: PlannerView, choose: Chooser, k: int, slack: int = -1
+    ) -> Cell:
         """The next cell toward the agent's target, choosing a new target when needed (hold
         when no reachable frontier is left)."""
         belief = view.belief
@@ -94,8 +111,8 @@ class Navigator:
             self.routes.pop(agent, None)
         nxt = self._follow(agent, view)
         if nxt is None:
-            result = self.search(view, agent, k, avoid_others=refused)
-            goals = [g for g in result.goals if g[1] > 0]
+            result = self.search(view, agent, k, slack, avoid_others=refused)
+            goals = result.goals
             if not goals:
                 return pos
             pick = choose(agent, view, goals)

@@ -10,7 +10,7 @@ within a few cells, where a whole-grid field would waste milliseconds).
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Container, Sequence
+from collections.abc import Container, Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -29,8 +29,8 @@ def distance_field(passable: np.ndarray, sources: list[Cell] | tuple[Cell, ...])
     ok = bytearray(np.ascontiguousarray(passable, dtype=np.uint8).tobytes())
     starts = [graph.index(c) for c in sources if passable[c]]
     dist = np.full(passable.size, UNREACHABLE, dtype=np.int32)
-    found = search(graph, ok, 1, starts)
-    for cell, d in found.dist.items():
+    tree = search(graph, ok, 1, starts)
+    for cell, d in tree.dist.items():
         dist[cell] = d
     return dist.reshape(passable.shape)
 
@@ -104,16 +104,21 @@ def search(
     passable: bytearray | bytes,
     free_value: int,
     sources: Sequence[int],
-    goals_of: Callable[[int], Sequence[int]] | None = None,
+    goals: Container[int] = (),
     max_goals: int = 0,
     avoid: Container[int] = (),
+    excluded: Container[int] = (),
+    max_dist: int = -1,
+    slack: int = -1,
 ) -> SearchResult:
     """Breadth-first search over cells whose ``passable`` byte equals ``free_value``.
 
-    When ``goals_of`` is given, every expanded cell ``u`` offers goals ``goals_of(u)``; the first
-    time a goal is offered it is recorded with ``dist[u]`` and ``u`` (so goals come out in
-    non-decreasing distance), and the search stops once ``max_goals`` distinct goals are found
-    (0 = no limit). Cells in ``avoid`` are never entered (sources excepted).
+    Every expanded cell ``u`` offers its edge neighbours that are in ``goals`` and not in
+    ``excluded`` (frontier cells observed from ``u``); the first time a goal is offered it is
+    recorded with ``dist[u]`` and ``u`` (so goals come out in non-decreasing distance), and the
+    search stops once ``max_goals`` distinct goals are found (0 = no limit). Cells in ``avoid``
+    are never entered (sources excepted). With ``max_dist >= 0`` no cell farther is expanded;
+    with ``slack >= 0`` none farther than ``slack`` steps beyond the first goal found.
     """
     result = SearchResult()
     dist = result.dist
@@ -125,18 +130,24 @@ def search(
             parent[s] = -1
             queue.append(s)
     seen_goals: set[int] = set()
-    goals = result.goals
+    found = result.goals
     moves = graph.moves
+    faces = graph.faces
     while queue:
         u = queue.popleft()
         du = dist[u]
-        if goals_of is not None:
-            for g in goals_of(u):
-                if g not in seen_goals:
+        if du == max_dist + 1 and max_dist >= 0:
+            break
+        if goals:
+            for g in faces[u]:
+                if g in goals and g not in excluded and g not in seen_goals:
                     seen_goals.add(g)
-                    goals.append((g, du, u))
-                    if len(goals) == max_goals:
+                    found.append((g, du, u))
+                    if len(found) == max_goals:
                         return result
+                    if slack >= 0 and len(found) == 1:
+                        bound = du + slack
+                        max_dist = bound if max_dist < 0 else min(max_dist, bound)
         dv = du + 1
         for v, a, b in moves[u]:
             if v in dist or passable[v] != free_value or v in avoid:

@@ -37,6 +37,11 @@ class Planner:
         """The frontier cell the agent is heading for, if any (live view, debrief)."""
         return None
 
+    def route_of(self, agent: str) -> tuple[int, list[int]] | None:
+        """``(target, path)`` in flat cells the agent follows, if any: the engine uses it as a
+        cheap proof that a frontier is still reachable."""
+        return None
+
     def save(self, path: str | Path) -> None:
         """Write the learned tables (.npz); only learning planners have any."""
         raise UserError(f"planner.qtable_out: algorithm {self.name!r} learns no Q-table")

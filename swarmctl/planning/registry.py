@@ -6,20 +6,30 @@ from collections.abc import Mapping
 from typing import Any
 
 from swarmctl.errors import UserError
+from swarmctl.planning.algorithms.cme import CME, CMEParams
+from swarmctl.planning.algorithms.gwo import GWOParams, GWOPlanner
+from swarmctl.planning.algorithms.gwo_iql import GWOIQL, GWOIQLParams
+from swarmctl.planning.algorithms.iql import IQL, PlainIQLParams
+from swarmctl.planning.algorithms.minpos import MinPos, MinPosParams
 from swarmctl.planning.algorithms.nearest_frontier import NearestFrontier, NearestFrontierParams
+from swarmctl.planning.algorithms.random import RandomParams, RandomSearch
+from swarmctl.planning.algorithms.uce import UCE, UCEParams
 from swarmctl.planning.params import parse_params
 from swarmctl.planning.planner import Planner
 
 #: name -> (planner class, parameter dataclass); ALGORITHMS keeps the paper's table order
 _PLANNERS: dict[str, tuple[type, type]] = {
+    "random": (RandomSearch, RandomParams),
+    "gwo": (GWOPlanner, GWOParams),
+    "uce": (UCE, UCEParams),
+    "cme": (CME, CMEParams),
     "nearest-frontier": (NearestFrontier, NearestFrontierParams),
+    "minpos": (MinPos, MinPosParams),
+    "iql": (IQL, PlainIQLParams),
+    "gwo-iql": (GWOIQL, GWOIQLParams),
 }
 
-ALGORITHMS: tuple[str, ...] = tuple(
-    n
-    for n in ("random", "gwo", "uce", "cme", "nearest-frontier", "minpos", "iql", "gwo-iql")
-    if n in _PLANNERS
-)
+ALGORITHMS: tuple[str, ...] = tuple(_PLANNERS)
 
 
 def params_class(name: str) -> type:

@@ -1,0 +1,64 @@
+"""Random search. Default ``mode: frontier``: a uniformly random reachable frontier is chosen
+and followed to arrival by the shortest path (random frontier search). ``mode: walk`` is the
+pure random walk over admissible moves (the issue's literal wording), which on a maze needs of
+the order of n^2 steps, far from the paper's random-search numbers; see docs/algorithms.md."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from swarmctl.grid import N_ACTIONS, apply_action
+from swarmctl.planning.frontier_planner import FrontierPlanner
+from swarmctl.planning.navigation import Goal
+from swarmctl.planning.params import require
+from swarmctl.planning.view import PlannerView
+
+
+@dataclass(frozen=True)
+class RandomParams:
+    """Random search parameters."""
+
+    mode: str = "frontier"
+    """``frontier`` (random reachable frontier target) or ``walk`` (random admissible moves)."""
+
+    def __post_init__(self) -> None:
+        require(
+            self.mode in ("frontier", "walk"),
+            "mode",
+            f"expected frontier or walk, got {self.mode!r}",
+        )
+
+
+class RandomSearch(FrontierPlanner):
+    name = "random"
+    candidates = 0  # every reachable frontier
+
+    def __init__(self, params: RandomParams, seed: int) -> None:
+        super().__init__()
+        self.params = params
+        self.seed = seed
+        self.rngs: dict[str, np.random.Generator] = {}
+
+    def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
+        super().reset(shape, agents, n_victims)
+        self.rngs = {a: np.random.default_rng([self.seed, i]) for i, a in enumerate(agents)}
+
+    def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
+        return int(self.rngs[agent].integers(len(goals)))
+
+    def propose(self, view: PlannerView) -> dict[str, int]:
+        if self.params.mode == "frontier":
+            return super().propose(view)
+        out = {}
+        for agent in view.order:
+            here = view.positions[agent]
+            moves = [
+                a
+                for a in range(1, N_ACTIONS)
+                if view.belief.move_allowed(here, apply_action(here, a))
+            ]
+            out[agent] = int(self.rngs[agent].choice(moves)) if moves else 0
+        return out
