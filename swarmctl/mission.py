@@ -17,7 +17,8 @@ from typing import Any, NoReturn
 import numpy as np
 import yaml
 
-from swarmctl.errors import MapError, MissionError
+from swarmctl.errors import MapError, MissionError, UserError
+from swarmctl.fleet.endpoint import parse_endpoint
 from swarmctl.grid import Cell, in_bounds
 from swarmctl.sensor import MAX_SECTORS, SensorModel
 from swarmctl.world.generate import KINDS, generate, param_names
@@ -282,6 +283,16 @@ def _string(doc: _Doc, value: object, path: KeyPath) -> str:
     return value
 
 
+def _endpoint(doc: _Doc, value: object, path: KeyPath) -> str:
+    """A MAVLink connection string that ``swarmctl.fleet.endpoint`` can parse."""
+    text = _string(doc, value, path)
+    try:
+        parse_endpoint(text)
+    except UserError as exc:
+        doc.fail(path, str(exc))
+    return text
+
+
 def _boolean(doc: _Doc, value: object, path: KeyPath) -> bool:
     if not isinstance(value, bool):
         doc.fail(path, f"expected true or false, got {_type_name(value)} {value!r}")
@@ -405,7 +416,7 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
         starts[start] = i
         connect = e.get("connect")
         if connect is not None:
-            connect = _string(doc, connect, path + ("connect",))
+            connect = _endpoint(doc, connect, path + ("connect",))
         sysid = e.get("sysid")
         if sysid is not None:
             sysid = _integer(doc, sysid, path + ("sysid",), lo=1, hi=255)
@@ -558,7 +569,7 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
 
     network = top.get("network")
     if network is not None:
-        network = _string(doc, network, ("network",))
+        network = _endpoint(doc, network, ("network",))
     name = top.get("name", Path(source).stem)
     description = top.get("description", "") or ""
     if not isinstance(description, str):

@@ -51,6 +51,13 @@ class World:
         self._blocked_by_version: dict[int, np.ndarray] = {}
         self._observations: dict[tuple[Cell, int, SensorModel, float], Observation] = {}
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle without the caches (bench ships worlds to worker processes)."""
+        state = self.__dict__.copy()
+        state["_blocked_by_version"] = {}
+        state["_observations"] = {}
+        return state
+
     def blocked_at(self, t_s: float) -> np.ndarray:
         """Walls, collapsed and burning cells at ``t_s``: one read-only array per map version."""
         return self._blocked_version(self.hazards.version_at(t_s))

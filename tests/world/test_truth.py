@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import pickle
 import time
 
 import numpy as np
@@ -66,6 +67,14 @@ def test_observe_is_cached_per_cell_version_and_sensor():
         w.observe((1, 1), 10.0, SENSOR)
     per_call_us = (time.perf_counter() - start) / n * 1e6
     assert per_call_us < 20  # measured ~1 µs; generous for slow CI machines
+
+
+def test_a_pickled_world_observes_the_same_without_its_caches():
+    w = World(room(), victims=[(4, 1)], hazards=[Smoke((4, 2), 0.0, 30.0, 3, 0.5)])
+    first = w.observe((4, 3), 7.0, SENSOR)
+    copy = pickle.loads(pickle.dumps(w))
+    assert not copy._observations
+    assert copy.observe((4, 3), 7.0, SENSOR) == first
 
 
 def test_blocked_at_combines_walls_and_hazards_read_only():
