@@ -227,6 +227,23 @@ def _unknown(doc: _Doc, path: KeyPath, name: object, valid: Sequence[str],
     doc.fail(path, f"unknown {what} {str(name)!r} ({hint})", at_key=at_key)
 
 
+def _reject_duplicate_keys(doc: _Doc, node: yaml.Node | None, path: KeyPath) -> None:
+    """YAML keeps the last of two equal keys silently; a mission file must not have any."""
+    if isinstance(node, yaml.MappingNode):
+        seen: set[str] = set()
+        for key_node, value_node in node.value:
+            key = str(key_node.value)
+            if key in seen:
+                line = key_node.start_mark.line + 1
+                raise MissionError(f"{doc.source}:{line}",
+                                   f"{_format_path(path + (key,))}: duplicate key")
+            seen.add(key)
+            _reject_duplicate_keys(doc, value_node, path + (key,))
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _reject_duplicate_keys(doc, item, path + (i,))
+
+
 def _type_name(value: object) -> str:
     return "null" if value is None else type(value).__name__
 
@@ -545,6 +562,7 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     except yaml.YAMLError as exc:
         raise MissionError(source, f"YAML error: {exc}") from None
     doc = _Doc(source, root)
+    _reject_duplicate_keys(doc, root, ())
     top = _mapping(doc, data, (), _TOP_KEYS, required=("world", "fleet"))
     world_d = _mapping(doc, top["world"], ("world",), _WORLD_KEYS, required=("victims",))
 

@@ -248,6 +248,15 @@ def test_yaml_syntax_error_is_one_line_with_its_line_number(base_dir):
     assert "YAML syntax error" in str(exc) and exc.where == "m.yaml:3"
 
 
+def test_duplicate_keys_are_rejected_at_the_second_one(base_dir):
+    text = BASE.replace("  hazards: []", "  hazards: []\n  victims: [[1, 8]]")
+    exc = error(text, base_dir)
+    assert "world.victims: duplicate key" in str(exc) and exc.where == "m.yaml:7"
+    exc = error(BASE.replace("start: [1, 2], sysid", "start: [1, 2], start: [1, 3], sysid"),
+                base_dir)
+    assert "fleet[1].start: duplicate key" in str(exc)
+
+
 def test_top_level_must_be_a_mapping(base_dir):
     exc = error("- just\n- a list\n", base_dir)
     assert "<top level>: expected a mapping, got list" in str(exc)
