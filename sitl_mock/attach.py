@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -33,118 +34,23 @@ from sitl_mock.perception import (
     heartbeat,
 )
 from swarmctl.errors import UserError
+from swarmctl.fleet.endpoint import Endpoint, parse_endpoint
+from swarmctl.fleet.transports import Peer, Transport, make_transport
 from swarmctl.grid import Cell
 
-#: schemes of pymavlink connection strings this mode speaks
-SCHEMES = ("udpin", "udpout", "tcp")
 #: the vehicle's autopilot component, which reports its position
 _AUTOPILOT_COMPONENT = 1
 #: wall seconds between hello heartbeats sent to vehicles not found yet (udpout, tcp)
 _HELLO_WALL_S = 1.0
 _NOT_VEHICLES = (mavlink2.MAV_TYPE_GCS, mavlink2.MAV_TYPE_ONBOARD_CONTROLLER)
 
-Address = tuple[str, int] | None
 
-
-@dataclass(frozen=True)
-class EndpointSpec:
-    """A parsed connection string: ``udpin:``, ``udpout:`` or ``tcp:`` then ``HOST:PORT``."""
-
-    scheme: str
-    host: str
-    port: int
-
-    @classmethod
-    def parse(cls, text: str, flag: str = "--attach") -> EndpointSpec:
-        """Parse ``text``; a bad string is a :class:`UserError` naming ``flag``."""
-        scheme, _, rest = text.partition(":")
-        host, _, port = rest.rpartition(":")
-        if scheme not in SCHEMES or not host or not port.isdigit() or not 0 < int(port) < 65536:
-            raise UserError(
-                f"{flag} {text!r}: expected udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT"
-            )
-        return cls(scheme, host, int(port))
-
-    def __str__(self) -> str:
-        return f"{self.scheme}:{self.host}:{self.port}"
-
-
-class Endpoint:
-    """One MAVLink endpoint on the asyncio loop; ``on_data(endpoint, data, address)`` gets
-    every datagram or stream chunk. ``send`` reaches every known peer (udpin peers are whoever
-    sent to us; udpout and tcp have one), ``send_to`` one of them."""
-
-    def __init__(self, spec: EndpointSpec, on_data: Callable[[Endpoint, bytes, Address], None]):
-        self.spec = spec
-        self.on_data = on_data
-        self.peers: list[Address] = []
-        self._udp: asyncio.DatagramTransport | None = None
-        self._writer: asyncio.StreamWriter | None = None
-        self._reader_task: asyncio.Task[None] | None = None
-
-    async def open(self) -> None:
-        """Bind, or connect; failures are :class:`UserError` naming the endpoint."""
-        loop = asyncio.get_running_loop()
-        spec = self.spec
-        try:
-            if spec.scheme == "tcp":
-                reader, self._writer = await asyncio.wait_for(
-                    asyncio.open_connection(spec.host, spec.port), timeout=5.0
-                )
-                self.peers = [None]
-                self._reader_task = asyncio.create_task(self._read_stream(reader))
-                return
-            local = (spec.host, spec.port) if spec.scheme == "udpin" else None
-            remote = (spec.host, spec.port) if spec.scheme == "udpout" else None
-            self._udp, _ = await loop.create_datagram_endpoint(
-                lambda: _Datagrams(self), local_addr=local, remote_addr=remote
-            )
-            if remote is not None:
-                self.peers = [None]
-        except (OSError, TimeoutError) as exc:
-            raise UserError(f"--attach {spec}: cannot open: {exc}") from None
-
-    async def _read_stream(self, reader: asyncio.StreamReader) -> None:
-        while chunk := await reader.read(65536):
-            self.on_data(self, chunk, None)
-
-    def received_from(self, address: Address) -> None:
-        if address not in self.peers:
-            self.peers.append(address)
-
-    def send(self, data: bytes) -> None:
-        for peer in self.peers:
-            self.send_to(data, peer)
-
-    def send_to(self, data: bytes, address: Address) -> None:
-        if self._writer is not None:
-            self._writer.write(data)
-        elif self._udp is not None and address is not None:
-            self._udp.sendto(data, address)
-        elif self._udp is not None:
-            self._udp.sendto(data)
-
-    def close(self) -> None:
-        if self._reader_task is not None:
-            self._reader_task.cancel()
-        if self._writer is not None:
-            self._writer.close()
-        if self._udp is not None:
-            self._udp.close()
-
-
-class _Datagrams(asyncio.DatagramProtocol):
-    def __init__(self, endpoint: Endpoint) -> None:
-        self.endpoint = endpoint
-
-    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
-        address = None if self.endpoint.spec.scheme == "udpout" else addr
-        if address is not None:
-            self.endpoint.received_from(address)
-        self.endpoint.on_data(self.endpoint, data, address)
-
-    def error_received(self, exc: Exception) -> None:  # ICMP port unreachable: peer not up yet
-        pass
+def parse_flag_endpoint(text: str, flag: str) -> Endpoint:
+    """A connection string given with ``flag``; a bad one is a :class:`UserError` naming it."""
+    try:
+        return parse_endpoint(text)
+    except UserError as exc:
+        raise UserError(f"{flag}: {exc}") from None
 
 
 @dataclass
@@ -157,8 +63,8 @@ class Tracked:
     encoder: Any
     scan_gate: RateGate
     heartbeat_gate: RateGate
-    endpoint: Endpoint | None = None
-    address: Address = None
+    link: Transport | None = None
+    peer: Peer | None = None
     found: bool = False
     crashed: bool = False
     scans_sent: int = 0
@@ -177,11 +83,11 @@ class Attachment:
         on_found: called with one line per vehicle found.
     """
 
-    endpoints: Sequence[EndpointSpec]
+    endpoints: Sequence[Endpoint]
     mission: Any
     sysids: Sequence[int] | None = None
     config: PerceptionConfig = field(default_factory=PerceptionConfig)
-    forward: EndpointSpec | None = None
+    forward: Endpoint | None = None
     on_found: Callable[[str], None] = print
     vehicles: dict[int, Tracked] = field(default_factory=dict, init=False)
     bad_packets: int = field(default=0, init=False)
@@ -209,35 +115,37 @@ class Attachment:
             )
         self.perception = WorldPerception(self.mission.world, self.mission.sensor)
         self._heartbeat = heartbeat()
-        self._parsers: dict[tuple[int, Address], Any] = {}
-        self._links: list[Endpoint] = []
-        self._forward: Endpoint | None = None
+        self._parsers: dict[tuple[int, Peer], Any] = {}
+        self._links: list[Transport] = []
+        self._forward: Transport | None = None
         self._hello_task: asyncio.Task[None] | None = None
 
     async def __aenter__(self) -> Attachment:
         try:
-            for spec in self.endpoints:
-                link = Endpoint(spec, self._from_vehicles)
+            for endpoint in self.endpoints:
+                link = make_transport(endpoint, self._from_vehicles_on(len(self._links)))
                 self._links.append(link)
-                await link.open()
+                await _start(link, "--attach")
             if self.forward is not None:
-                self._forward = Endpoint(self.forward, self._from_forward)
-                await self._forward.open()
+                self._forward = make_transport(self.forward, self._from_forward)
+                await _start(self._forward, "--forward")
         except BaseException:
-            self.close()
+            await self.close()
             raise
         self._hello_task = asyncio.create_task(self._hello())
         return self
 
     async def __aexit__(self, *exc: object) -> None:
-        self.close()
+        await self.close()
 
-    def close(self) -> None:
+    async def close(self) -> None:
         if self._hello_task is not None:
             self._hello_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._hello_task
         for link in [*self._links, self._forward]:
             if link is not None:
-                link.close()
+                await link.close()
 
     async def _hello(self) -> None:
         """Heartbeats for vehicles not found yet, so udpout/tcp peers learn about us."""
@@ -249,14 +157,17 @@ class Attachment:
                         link.send(data)
             await asyncio.sleep(_HELLO_WALL_S)
 
-    def _from_forward(self, _: Endpoint, data: bytes, __: Address) -> None:
+    def _from_forward(self, data: bytes, _: Peer) -> None:
         for link in self._links:
             link.send(data)
 
-    def _from_vehicles(self, link: Endpoint, data: bytes, address: Address) -> None:
+    def _from_vehicles_on(self, index: int) -> Callable[[bytes, Peer], None]:
+        return lambda data, peer: self._from_vehicles(self._links[index], data, peer)
+
+    def _from_vehicles(self, link: Transport, data: bytes, peer: Peer) -> None:
         if self._forward is not None:
             self._forward.send(data)
-        key = (id(link), address)
+        key = (id(link), peer)
         parser = self._parsers.get(key)
         if parser is None:
             parser = self._parsers[key] = mavlink2.MAVLink(None)
@@ -267,9 +178,9 @@ class Attachment:
             self.bad_packets += 1
             return
         for msg in messages:
-            self._handle(msg, link, address)
+            self._handle(msg, link, peer)
 
-    def _handle(self, msg: Any, link: Endpoint, address: Address) -> None:
+    def _handle(self, msg: Any, link: Transport, peer: Peer) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
             self.bad_packets += 1
@@ -280,13 +191,14 @@ class Attachment:
         if kind == "HEARTBEAT":
             if msg.type in _NOT_VEHICLES or msg.autopilot == mavlink2.MAV_AUTOPILOT_INVALID:
                 return
-            tracked.endpoint, tracked.address = link, address
+            tracked.link, tracked.peer = link, peer
             tracked.crashed = msg.system_status == mavlink2.MAV_STATE_EMERGENCY
             if not tracked.found:
                 tracked.found = True
                 self.on_found(
                     f"found sysid {tracked.sysid} = {tracked.uav} (start {list(tracked.start)}) "
-                    f"on {link.spec}: publishing perception as component {PERCEPTION_COMPONENT}"
+                    f"on {link.endpoint.text}: publishing perception as component "
+                    f"{PERCEPTION_COMPONENT}"
                 )
         elif kind == "LOCAL_POSITION_NED" and tracked.found and not tracked.crashed:
             self._publish(
@@ -302,8 +214,8 @@ class Attachment:
             tracked.scans_sent += 1
         for msg in out:
             data = msg.pack(tracked.encoder)
-            if tracked.endpoint is not None:
-                tracked.endpoint.send_to(data, tracked.address)
+            if tracked.link is not None:
+                tracked.link.send(data, tracked.peer)
             if self._forward is not None:
                 self._forward.send(data)
 
@@ -351,11 +263,11 @@ def run(args: argparse.Namespace) -> int:
     if args.rate_hz <= 0:
         raise UserError(f"--rate-hz {args.rate_hz:g}: must be positive")
     attachment = Attachment(
-        endpoints=[EndpointSpec.parse(e) for e in args.attach],
+        endpoints=[parse_flag_endpoint(e, "--attach") for e in args.attach],
         mission=load_mission(args.mission),
         sysids=parse_sysids(args.sysids) if args.sysids else None,
         config=PerceptionConfig(rate_hz=args.rate_hz),
-        forward=EndpointSpec.parse(args.forward, "--forward") if args.forward else None,
+        forward=parse_flag_endpoint(args.forward, "--forward") if args.forward else None,
         on_found=lambda line: print(line, flush=True),
     )
     try:
@@ -365,10 +277,17 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+async def _start(link: Transport, flag: str) -> None:
+    try:
+        await link.start()
+    except UserError as exc:
+        raise UserError(f"{flag}: {exc}") from None
+
+
 async def _serve(attachment: Attachment, max_wall_s: float | None) -> None:
     async with attachment:
         print(
-            f"attached to {', '.join(str(e) for e in attachment.endpoints)}: waiting for "
+            f"attached to {', '.join(e.text for e in attachment.endpoints)}: waiting for "
             f"{len(attachment.vehicles)} vehicles",
             flush=True,
         )

@@ -19,9 +19,10 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
-from sitl_mock.attach import Attachment, EndpointSpec, parse_sysids  # noqa: E402
+from sitl_mock.attach import Attachment, parse_flag_endpoint, parse_sysids  # noqa: E402
 from sitl_mock.perception import PerceptionConfig  # noqa: E402
 from swarmctl.errors import UserError  # noqa: E402
+from swarmctl.fleet.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.mission import load_mission  # noqa: E402
 from swarmctl.world import save_movingai  # noqa: E402
 
@@ -99,7 +100,7 @@ async def test_attach_publishes_perception_as_component_191_at_the_vehicle_clock
     mission = load_mission(_mission_file(tmp_path))
     found: list[str] = []
     attachment = Attachment(
-        [EndpointSpec.parse(f"udpin:127.0.0.1:{port}")],
+        [parse_endpoint(f"udpin:127.0.0.1:{port}")],
         mission,
         on_found=found.append,
         config=PerceptionConfig(rate_hz=10.0),
@@ -132,7 +133,7 @@ async def test_attach_stops_publishing_when_the_vehicle_reports_emergency(tmp_pa
     port = _free_udp_port()
     mission = load_mission(_mission_file(tmp_path))
     async with Attachment(
-        [EndpointSpec.parse(f"udpin:127.0.0.1:{port}")], mission, on_found=lambda _: None
+        [parse_endpoint(f"udpin:127.0.0.1:{port}")], mission, on_found=lambda _: None
     ):
         vehicle = _Autopilot(port, sysid=1)
         alive = await vehicle.fly(1.0, 0.1, speedup=10.0)
@@ -156,9 +157,9 @@ async def test_attach_forwards_both_ways_and_injects_perception(tmp_path):
         dialect="ardupilotmega",
     )
     async with Attachment(
-        [EndpointSpec.parse(f"udpin:127.0.0.1:{vehicle_port}")],
+        [parse_endpoint(f"udpin:127.0.0.1:{vehicle_port}")],
         mission,
-        forward=EndpointSpec.parse(f"udpout:127.0.0.1:{controller_port}"),
+        forward=parse_endpoint(f"udpout:127.0.0.1:{controller_port}"),
         on_found=lambda _: None,
     ):
         vehicle = _Autopilot(vehicle_port, sysid=1)
@@ -180,17 +181,17 @@ async def test_attach_forwards_both_ways_and_injects_perception(tmp_path):
 
 
 def test_bad_endpoint_and_sysids_are_user_errors(tmp_path):
-    with pytest.raises(UserError, match=r"--attach 'serial:/dev/ttyS0'"):
-        EndpointSpec.parse("serial:/dev/ttyS0")
-    with pytest.raises(UserError, match="--attach 'udpin:127.0.0.1'"):
-        EndpointSpec.parse("udpin:127.0.0.1")
+    with pytest.raises(UserError, match=r"^--attach: bad MAVLink endpoint 'udpin:127.0.0.1'"):
+        parse_flag_endpoint("udpin:127.0.0.1", "--attach")
+    with pytest.raises(UserError, match=r"^--forward: bad MAVLink endpoint 'carrier:pigeon'"):
+        parse_flag_endpoint("carrier:pigeon", "--forward")
     with pytest.raises(UserError, match="--sysids"):
         parse_sysids("1,x")
     with pytest.raises(UserError, match="--sysids"):
         parse_sysids("0,1")
     mission = load_mission(_mission_file(tmp_path))
     with pytest.raises(UserError, match=r"--sysids: 3 system ids for a fleet of 2"):
-        Attachment([EndpointSpec.parse("udpin:127.0.0.1:1")], mission, sysids=[1, 2, 3])
+        Attachment([parse_endpoint("udpin:127.0.0.1:1")], mission, sysids=[1, 2, 3])
 
 
 async def test_attach_to_a_port_in_use_is_a_user_error(tmp_path):
@@ -198,10 +199,12 @@ async def test_attach_to_a_port_in_use_is_a_user_error(tmp_path):
         busy.bind(("127.0.0.1", 0))
         port = busy.getsockname()[1]
         attachment = Attachment(
-            [EndpointSpec.parse(f"udpin:127.0.0.1:{port}")],
+            [parse_endpoint(f"udpin:127.0.0.1:{port}")],
             load_mission(_mission_file(tmp_path)),
         )
-        with pytest.raises(UserError, match=rf"--attach udpin:127.0.0.1:{port}: cannot open"):
+        with pytest.raises(
+            UserError, match=rf"^--attach: cannot open MAVLink endpoint 'udpin:127.0.0.1:{port}'"
+        ):
             async with attachment:
                 pass
 
@@ -224,4 +227,7 @@ def test_cli_bad_flag_is_one_line_exit_2(tmp_path):
         timeout=60,
     )
     assert proc.returncode == 2
-    assert len(proc.stderr.strip().splitlines()) == 1 and "--attach 'bogus'" in proc.stderr
+    assert (
+        len(proc.stderr.strip().splitlines()) == 1
+        and "--attach: bad MAVLink endpoint 'bogus'" in proc.stderr
+    )

@@ -14,7 +14,8 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from sitl_mock import MockConfig, MockFleet  # noqa: E402
-from sitl_mock.attach import Attachment, EndpointSpec  # noqa: E402
+from sitl_mock.attach import Attachment  # noqa: E402
+from swarmctl.fleet.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.mission import mission_from_text  # noqa: E402
 from swarmctl.perception import PerceptionDecoder  # noqa: E402
 from swarmctl.world import save_movingai  # noqa: E402
@@ -95,9 +96,9 @@ async def test_attach_gives_a_mission_less_mock_perception_through_forward(tmp_p
     found: list[str] = []
     async with MockFleet(MockConfig(count=2, speedup=4.0, base_port=0)) as fleet:
         assert fleet.perception is None  # no mission: the mock itself publishes nothing
-        specs = [EndpointSpec.parse(e) for e in fleet.endpoints]
+        specs = [parse_endpoint(e) for e in fleet.endpoints]
         async with Attachment(
-            specs, mission, forward=EndpointSpec.parse(f"udpout:127.0.0.1:{controller_port}"),
+            specs, mission, forward=parse_endpoint(f"udpout:127.0.0.1:{controller_port}"),
             on_found=found.append,
         ) as attachment:  # fmt: skip
             received = await _receive(controller, 1.0)
