@@ -1,0 +1,61 @@
+"""The whole paper suite, as `swarmctl bench --suite paper` runs it: wall time, decisions per
+second and peak memory.
+
+    python benchmarks/bench_suite.py [--runs 20] [--jobs 2]
+
+Target: all 8 algorithms x 6 scenarios x 20 runs in under 120 s with 2 jobs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+
+from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
+from swarmctl.planning.registry import ALGORITHMS
+
+TARGET_WALL_S = 120.0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=20)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+
+    missions = tuple(suite_missions("paper"))
+    config = BenchConfig(
+        missions, tuple(ALGORITHMS), runs=args.runs, seed=args.seed, jobs=args.jobs
+    )
+    result = run_bench(config)
+    runs = len(missions) * len(ALGORITHMS) * args.runs
+    per_algorithm = {
+        alg: sum(r.compute_time_s for s in result.scenarios for r in s.by_algorithm(alg))
+        for alg in ALGORITHMS
+    }
+    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # largest child
+    print(
+        f"paper suite: {len(missions)} scenarios x {len(ALGORITHMS)} algorithms x "
+        f"{args.runs} runs = {runs} runs, --jobs {args.jobs}"
+    )
+    print(
+        f"wall time          {result.wall_time_s:8.1f} s   (target < {TARGET_WALL_S:.0f} s: "
+        f"{'met' if result.wall_time_s < TARGET_WALL_S else 'NOT met'})"
+    )
+    print(f"joint decisions    {result.decisions:8d}")
+    print(f"decisions / s      {result.decisions / result.wall_time_s:8.0f}   (wall, all workers)")
+    print(
+        f"peak RSS           {self_kb / 1024:8.1f} MiB main, {child_kb / 1024:.1f} MiB "
+        "largest worker"
+    )
+    print("planner compute time per algorithm (s, summed over its runs):")
+    for alg, seconds in sorted(per_algorithm.items(), key=lambda kv: -kv[1]):
+        print(f"  {alg:18s} {seconds:8.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
