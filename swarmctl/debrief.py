@@ -383,7 +383,7 @@ def build_debrief(flight: Flight) -> Debrief:
     tie = grid_tie(flight.events)
     tracks = _tracks(flight.packets, systems, clock)
     timeline = _tlog_timeline(flight.packets, systems, clock, tlog_only=not flight.events)
-    timeline += _event_timeline(flight.events)
+    timeline += _event_timeline(flight.events, clock)
     timeline.sort(key=lambda e: e.t_s)
     exploration = _exploration(flight, systems, tracks, tie, clock) if tie else None
     uavs = _uav_summaries(flight, systems, tracks, tie, clock, exploration)
@@ -537,15 +537,20 @@ def _event_text(e: dict[str, Any]) -> str | None:
     return texts.get(kind)
 
 
-def _event_timeline(events: list[dict[str, Any]]) -> list[TimelineEntry]:
+def _event_timeline(events: list[dict[str, Any]], clock: Clock) -> list[TimelineEntry]:
+    """Controller events on the timeline; those stamped before the mission clock ran (t = 0,
+    preflight) are placed by their wall time, so they sort among the tlog's preflight packets."""
     out = []
     for e in events:
         text = _event_text(e)
         if text is not None and _is_num(e.get("t")):
             uav = e.get("uav")
+            t = float(e["t"])
+            if t == 0.0 and _is_num(e.get("wall")):
+                t = min(0.0, clock.mission_s(float(e["wall"])))
             out.append(
                 TimelineEntry(
-                    float(e["t"]),
+                    t,
                     e["type"],
                     text,
                     str(uav) if uav is not None else None,

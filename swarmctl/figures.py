@@ -48,13 +48,15 @@ class FigureParams:
     Attributes:
         dpi: resolution of PNG and GIF frames.
         inches_per_cell: map size per grid cell (clamped to a readable figure size).
+        gif_dpi: resolution of GIF frames (colour quantisation of each frame dominates the cost).
         gif_frames: frames in the animation (evenly spaced in mission time).
         gif_fps: frames per second of the animation.
     """
 
     dpi: int = 100
     inches_per_cell: float = 0.35
-    gif_frames: int = 48
+    gif_dpi: int = 64
+    gif_frames: int = 40
     gif_fps: int = 8
 
 
@@ -86,59 +88,91 @@ def _known_at(d: Debrief, t: float) -> np.ndarray:
     return np.where(seen, np.where(ex.known >= 0, ex.known, 0), -1).astype(np.int8)
 
 
-def _draw(ax: plt.Axes, d: Debrief, t: float) -> None:
-    """The map (or local trajectories) as of mission time ``t``."""
-    ax.clear()
-    final = t >= d.end_t_s
-    if d.grid is not None and d.exploration is not None:
-        known = _known_at(d, t)
-        frontier = d.exploration.frontier if final else frontier_cells(known)
-        g = d.grid
-        ax.imshow(
-            _belief_rgb(known, frontier),
-            origin="lower",
-            interpolation="nearest",
-            extent=(-0.5, g.cols - 0.5, -0.5, g.rows - 0.5),
-        )
-        victims = [v for v in d.exploration.victims if final or _victim_time(d, v) <= t]
-        if victims:
-            vs = np.array(victims)
-            ax.scatter(
-                vs[:, 1],
-                vs[:, 0],
+class _MapView:
+    """The map axes, drawn once and updated in place for each time (fast GIF frames)."""
+
+    def __init__(self, ax: plt.Axes, d: Debrief) -> None:
+        self.ax, self.d = ax, d
+        self.image = None
+        self.victims = None
+        if d.grid is not None and d.exploration is not None:
+            g = d.grid
+            self.image = ax.imshow(
+                _belief_rgb(d.exploration.known, d.exploration.frontier),
+                origin="lower",
+                interpolation="nearest",
+                extent=(-0.5, g.cols - 0.5, -0.5, g.rows - 0.5),
+            )
+            self.victims = ax.scatter(
+                [],
+                [],
                 marker="s",
                 s=90,
                 c=VICTIM_COLOUR,
                 edgecolors="darkred",
-                label="victims",
                 zorder=4,
+                label="victims",
             )
-        ax.set_xlabel("column (east)")
-        ax.set_ylabel("row (north)")
-        ax.set_xlim(-0.5, g.cols - 0.5)
-        ax.set_ylim(-0.5, g.rows - 0.5)
-    else:
-        ax.set_xlabel("east (m, each vehicle's local frame)")
-        ax.set_ylabel("north (m)")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.grid(True, alpha=0.3)
-    for i, (uav, tr) in enumerate(d.tracks.items()):
-        keep = tr.t_s <= t
-        if not keep.any():
-            continue
-        pts = tr.grid_rc(d.grid)[keep] if d.grid is not None else tr.ned_m[keep, :2]
-        colour = TRACK_COLOURS[i % len(TRACK_COLOURS)]
-        ax.plot(pts[:, 1], pts[:, 0], "-", color=colour, lw=1.8, label=uav, zorder=3)
-        ax.scatter(
-            pts[:1, 1], pts[:1, 0], marker="o", s=40, facecolors="none", edgecolors=colour, zorder=5
-        )
-        ax.scatter(
-            pts[-1:, 1], pts[-1:, 0], marker="^", s=80, c=AGENT_COLOUR, edgecolors="black", zorder=6
-        )
-    ax.set_title(f"{d.files.folder.name}  t = {t:.1f} s")
-    handles, _ = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+            ax.set_xlabel("column (east)")
+            ax.set_ylabel("row (north)")
+            ax.set_xlim(-0.5, g.cols - 0.5)
+            ax.set_ylim(-0.5, g.rows - 0.5)
+        else:
+            ax.set_xlabel("east (m, each vehicle's local frame)")
+            ax.set_ylabel("north (m)")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(True, alpha=0.3)
+        self.points: dict[str, np.ndarray] = {}
+        self.lines = {}
+        self.agents = {}
+        for i, (uav, tr) in enumerate(d.tracks.items()):
+            if not len(tr.t_s):
+                continue
+            pts = tr.grid_rc(d.grid) if d.grid is not None else tr.ned_m[:, :2]
+            self.points[uav] = pts
+            colour = TRACK_COLOURS[i % len(TRACK_COLOURS)]
+            (self.lines[uav],) = ax.plot(
+                pts[:, 1], pts[:, 0], "-", color=colour, lw=1.8, label=uav, zorder=3
+            )
+            ax.scatter(
+                pts[:1, 1],
+                pts[:1, 0],
+                marker="o",
+                s=40,
+                facecolors="none",
+                edgecolors=colour,
+                zorder=5,
+            )
+            self.agents[uav] = ax.scatter(
+                pts[-1:, 1],
+                pts[-1:, 0],
+                marker="^",
+                s=80,
+                c=AGENT_COLOUR,
+                edgecolors="black",
+                zorder=6,
+            )
+        if d.grid is None and self.points:  # fix the limits on the whole flight
+            ax.autoscale_view()
+        if self.lines or self.victims is not None:
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+
+    def update(self, t: float) -> None:
+        """Show the flight as of mission time ``t`` (the final map once ``t`` reaches the end)."""
+        d, final = self.d, t >= self.d.end_t_s
+        if self.image is not None and d.exploration is not None:
+            known = _known_at(d, t)
+            frontier = d.exploration.frontier if final else frontier_cells(known)
+            self.image.set_data(_belief_rgb(known, frontier))
+            shown = [v for v in d.exploration.victims if final or _victim_time(d, v) <= t]
+            self.victims.set_offsets(
+                np.array([(c, r) for r, c in shown], dtype=float).reshape(-1, 2)
+            )
+        for uav, pts in self.points.items():
+            keep = pts[self.d.tracks[uav].t_s <= t]
+            self.lines[uav].set_data(keep[:, 1], keep[:, 0])
+            self.agents[uav].set_offsets(keep[-1:, ::-1] if len(keep) else np.empty((0, 2)))
+        self.ax.set_title(f"{d.files.folder.name}  t = {t:.1f} s")
 
 
 def _victim_time(d: Debrief, cell: tuple[int, int]) -> float:
@@ -150,7 +184,7 @@ def map_png(d: Debrief, path: Path, params: FigureParams = FigureParams()) -> Pa
     """The end-of-mission map with every trajectory, frontier and victims."""
     fig, ax = plt.subplots(figsize=_map_size(d, params))
     try:
-        _draw(ax, d, d.end_t_s)
+        _MapView(ax, d).update(d.end_t_s)
         fig.savefig(path, dpi=params.dpi, bbox_inches="tight")
     finally:
         plt.close(fig)
@@ -216,10 +250,11 @@ def animation_gif(d: Debrief, path: Path, params: FigureParams = FigureParams())
     fig, ax = plt.subplots(figsize=_map_size(d, params))
     fig.subplots_adjust(left=0.1, right=0.8)
     try:
+        view = _MapView(ax, d)
         anim = FuncAnimation(
-            fig, lambda t: _draw(ax, d, float(t)), frames=frames, init_func=lambda: None, blit=False
+            fig, lambda t: view.update(float(t)), frames=frames, init_func=lambda: None, blit=False
         )
-        anim.save(path, writer=PillowWriter(fps=params.gif_fps), dpi=params.dpi)
+        anim.save(path, writer=PillowWriter(fps=params.gif_fps), dpi=params.gif_dpi)
     finally:
         plt.close(fig)
     return path

@@ -7,9 +7,9 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import CELL_SIZE_M, PATHS, SPEEDUP, VICTIMS, build_flight
 
 from swarmctl import debrief
+from tests.replay.flightgen import CELL_SIZE_M, PATHS, SPEEDUP, VICTIMS, build_flight
 
 
 @pytest.fixture(scope="module")

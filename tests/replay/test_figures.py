@@ -8,6 +8,7 @@ from matplotlib import image as mpimg
 from PIL import Image
 
 from swarmctl import debrief, figures
+from tests.replay.flightgen import build_flight
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -47,7 +48,7 @@ def test_map_uses_the_paper_colours(tmp_path, brief):
 
 def test_animation_gif_has_frames(tmp_path, brief):
     path = figures.animation_gif(
-        brief, tmp_path / "flight.gif", figures.FigureParams(gif_frames=5, dpi=50)
+        brief, tmp_path / "flight.gif", figures.FigureParams(gif_frames=5, gif_dpi=50)
     )
     assert path.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     with Image.open(path) as im:
@@ -62,8 +63,6 @@ def test_trajectory_endpoints_match_the_reports_final_cells(shared_flight, brief
 
 
 def test_cli_writes_figures_beside_the_records(tmp_path, replay_cli):
-    from conftest import build_flight
-
     flight = build_flight(tmp_path / "f")
     code, out, err = replay_cli(str(flight.folder))
     assert code == 0, err
