@@ -52,12 +52,7 @@ def item_from(msg: M.MAVLink_message) -> Item:
     else:
         scale = 1e7 if msg.frame in _FLOAT_FRAMES_SCALED else 1e4
         x, y = int(round(msg.x * scale)), int(round(msg.y * scale))
-    frame = msg.frame
-    if msg.get_type() == "MISSION_ITEM" and frame in _FLOAT_FRAMES_SCALED:
-        frame = {M.MAV_FRAME_GLOBAL: M.MAV_FRAME_GLOBAL_INT,
-                 M.MAV_FRAME_GLOBAL_RELATIVE_ALT: M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                 M.MAV_FRAME_GLOBAL_TERRAIN_ALT: M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT}[frame]
-    return Item(msg.seq, frame, msg.command, msg.current, msg.autocontinue, params, x, y, msg.z)
+    return Item(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, params, x, y, msg.z)
 
 
 @dataclass

@@ -39,6 +39,12 @@ _ARRIVE_ALT_M = 0.3
 _FALL_CRASH_MPS = 2.0
 _REFUSAL_NOTE_S = 0.5
 _FORCE_MAGIC = 21196
+#: global frames of mission items (x, y = lat, lon * 1e7 in MISSION_ITEM_INT, whichever name)
+_GLOBAL_FRAMES = (
+    M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+)
+_AMSL_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
 
 
 @dataclass
@@ -378,7 +384,10 @@ class Vehicle:
         handler = self._HANDLERS.get(msg.get_type())
         if handler is not None:
             self.handled += 1
-            handler(self, msg, (msg.get_srcSystem(), msg.get_srcComponent()), self.env.clock())
+            try:
+                handler(self, msg, (msg.get_srcSystem(), msg.get_srcComponent()), self.env.clock())
+            except (ValueError, OverflowError, TypeError) as exc:  # a malformed field
+                self._log("bad_message", type=msg.get_type(), error=str(exc))
 
     def _refuse(self, reason: str, frame: bytes) -> None:
         self.refusals[reason] += 1
@@ -452,7 +461,7 @@ class Vehicle:
 
     # -- commands --------------------------------------------------------------------------
     def _cmd_arm(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
-        force = int(p[1]) == _FORCE_MAGIC
+        force = _int(p[1]) == _FORCE_MAGIC
         if p[0] >= 0.5:
             if self.armed:
                 return ACCEPTED
@@ -501,10 +510,10 @@ class Vehicle:
         return ACCEPTED
 
     def _cmd_set_mode(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
-        if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        if not _int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return UNSUPPORTED
-        main = int(p[1])
-        custom = (main << 16) | (int(p[2]) << 24) if self.flavour.sub_mode_param else main
+        main = _int(p[1])
+        custom = (main << 16) | (_int(p[2]) << 24) if self.flavour.sub_mode_param else main
         return self._mode_request(custom, t_s)
 
     def _cmd_named_mode(self, name: str, t_s: float) -> int:
@@ -519,7 +528,7 @@ class Vehicle:
     def _cmd_mission_start(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
         if not self.mission.items or self.out:
             return DENIED
-        first = int(p[0])
+        first = _int(p[0])
         if 0 < first < len(self.mission.items):
             self.mission_seq = first
         elif self.mission_state == M.MISSION_STATE_COMPLETE:
@@ -530,7 +539,7 @@ class Vehicle:
         return ACCEPTED
 
     def _cmd_message_interval(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
-        msg_id, interval_us = int(p[0]), p[1]
+        msg_id, interval_us = _int(p[0]), p[1]
         if msg_id not in self.telemetry.builders:
             return DENIED
         if interval_us == 0:
@@ -541,14 +550,14 @@ class Vehicle:
         return ACCEPTED
 
     def _cmd_get_interval(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
-        msg_id = int(p[0])
+        msg_id = _int(p[0])
         iv = self.telemetry.interval_s.get(msg_id)
         us = -1 if iv is None else int(iv * 1e6)
         self.send(M.MAVLink_message_interval_message(msg_id, us))
         return ACCEPTED
 
     def _cmd_request_message(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
-        build = self.telemetry.builders.get(int(p[0]))
+        build = self.telemetry.builders.get(_int(p[0]))
         msg = None if build is None else build()
         if msg is None:
             return DENIED
@@ -567,7 +576,7 @@ class Vehicle:
         return ACCEPTED
 
     def _cmd_set_current(self, p: list[float], src: tuple[int, int], t_s: float) -> int:
-        return ACCEPTED if self._set_current(int(p[0])) else DENIED
+        return ACCEPTED if self._set_current(_int(p[0])) else DENIED
 
     def _set_current(self, seq: int) -> bool:
         if not 0 <= seq < len(self.mission.items):
@@ -591,9 +600,8 @@ class Vehicle:
         fr = item.frame
         if fr == M.MAV_FRAME_LOCAL_NED:
             return item.x / 1e4, item.y / 1e4, item.z
-        if fr in (M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                  M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT):
-            up = item.z - self.home_alt_m if fr == M.MAV_FRAME_GLOBAL_INT else item.z
+        if fr in _GLOBAL_FRAMES:
+            up = item.z - self.home_alt_m if fr in _AMSL_FRAMES else item.z
             if item.x == 0 and item.y == 0:
                 return None, None, -up
             wn, we = geo.global_to_offset(self.env.origin, item.x / 1e7, item.y / 1e7)
@@ -819,6 +827,11 @@ class Vehicle:
 
     _HANDLERS: dict[str, Callable[..., None]] = {}
     _COMMANDS: dict[int, Callable[..., int]] = {}
+
+
+def _int(x: float) -> int:
+    """A command parameter as an integer; NaN and infinities (unset) are 0."""
+    return int(x) if math.isfinite(x) else 0
 
 
 def _pid(msg: Any) -> str:
