@@ -17,12 +17,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from swarmctl.errors import UserError
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.oracle import lower_bounds
+from swarmctl.planning.registry import make_planner
 from swarmctl.simulate import run_mission
 
 #: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
@@ -140,9 +142,10 @@ def _run_chunk(
 ) -> list[RunRecord]:
     """Worker entry point: runs ``runs`` of one mission with one algorithm."""
     mission = _mission(path, max_steps)
+    params = _params(mission, algorithm)
     out = []
     for run in runs:
-        res = run_mission(mission, algorithm=algorithm, seed=seed0 + run)
+        res = run_mission(mission, algorithm=algorithm, seed=seed0 + run, params=params)
         out.append(
             RunRecord(
                 algorithm=algorithm,
@@ -166,21 +169,32 @@ def _run_chunk(
     return out
 
 
+def _params(mission: Mission, algorithm: str) -> dict[str, Any]:
+    """The mission's ``planner.params`` for its own algorithm; defaults for every other one."""
+    return dict(mission.planner.params) if algorithm == mission.planner.algorithm else {}
+
+
 def _lower_bound(mission: Mission) -> LowerBound:
     lb = lower_bounds(mission.world, mission.starts, mission.sensor)
     return LowerBound(lb.steps_to_all_victims, lb.steps_to_full_map)
 
 
-def _chunks(config: BenchConfig) -> list[tuple[int, str, tuple[int, ...]]]:
-    """(mission index, algorithm, runs) pieces, about ``_CHUNKS_PER_JOB`` per worker."""
+def _chunks(config: BenchConfig, costs: list[float]) -> list[tuple[int, str, tuple[int, ...]]]:
+    """(mission index, algorithm, runs) pieces, about ``_CHUNKS_PER_JOB`` per worker, the
+    costliest missions first so the pool does not wait on one big mission at the end."""
     total = len(config.missions) * len(config.algorithms) * config.runs
     size = max(1, math.ceil(total / (config.jobs * _CHUNKS_PER_JOB)))
     out = []
-    for m in range(len(config.missions)):
+    for m in sorted(range(len(config.missions)), key=lambda i: -costs[i]):
         for algorithm in config.algorithms:
             for start in range(0, config.runs, size):
                 out.append((m, algorithm, tuple(range(start, min(start + size, config.runs)))))
     return out
+
+
+def _cost(mission: Mission) -> float:
+    """Rough relative cost of one run: free cells times UAVs."""
+    return float((~mission.world.blocked_at(0.0)).sum()) * len(mission.fleet)
 
 
 def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchResult:
@@ -198,9 +212,13 @@ def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchR
             progress(done, total)
 
     paths = [str(p) for p in config.missions]
+    costs = [_cost(_mission(p, config.max_steps)) for p in paths]
+    for p in paths:  # parameter mistakes surface here as one line, not from a worker
+        for alg in config.algorithms:
+            make_planner(alg, _params(_mission(p, config.max_steps), alg), config.seed)
     work = [
         (m, alg, (paths[m], config.max_steps, alg, runs, config.seed))
-        for m, alg, runs in _chunks(config)
+        for m, alg, runs in _chunks(config, costs)
     ]
     if config.jobs <= 1:
         bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
