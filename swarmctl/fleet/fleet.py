@@ -23,6 +23,7 @@ from swarmctl.errors import UserError
 from swarmctl.fleet.endpoint import Endpoint, parse_endpoint
 from swarmctl.fleet.flavours import FLAVOURS, flavour_for
 from swarmctl.fleet.link import MAV_AUTOPILOT_INVALID, Link, LinkConfig
+from swarmctl.fleet.setpoints import StreamClock
 from swarmctl.fleet.signing import SigningConfig
 from swarmctl.fleet.vehicle import Vehicle, VehicleConfig
 from swarmctl.grid import Cell
@@ -47,6 +48,8 @@ class FleetConfig:
 
     discover_timeout_s: float = 10.0
     settle_s: float = 1.2
+    #: one stream clock for the whole fleet (False: one task per vehicle)
+    shared_stream_clock: bool = True
     link: LinkConfig = field(default_factory=LinkConfig)
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
 
@@ -114,6 +117,12 @@ class Fleet:
         self.links: dict[Endpoint, Link] = {}
         self.vehicles: dict[str, Vehicle] = {}
         self._groups: list[_Group] = []
+        self.clock: StreamClock | None = None
+        if self.config.shared_stream_clock:
+            rate = min(
+                self.config.vehicle.setpoint_rate_hz, self.config.vehicle.setpoint_rate_max_hz
+            )
+            self.clock = StreamClock(rate)
 
     async def __aenter__(self) -> Fleet:
         try:
@@ -146,12 +155,16 @@ class Fleet:
             self._bind(group)
         for vehicle in self.vehicles.values():
             vehicle.start()
+        if self.clock is not None:
+            self.clock.start("fleet setpoints")
         return self.vehicles
 
     async def aclose(self) -> None:
         """Close every vehicle, then every link."""
         for vehicle in self.vehicles.values():
             await vehicle.aclose()
+        if self.clock is not None:
+            await self.clock.aclose()
         for link in self.links.values():
             with contextlib.suppress(Exception):
                 await link.aclose()
@@ -217,7 +230,13 @@ class Fleet:
         for spec in group.specs:
             sysid = spec.sysid if spec.sysid is not None else free.pop(0)
             vehicle = Vehicle(
-                group.link, sysid, spec.start_cell, self.cell_size_m, self.config.vehicle, spec.name
+                group.link,
+                sysid,
+                spec.start_cell,
+                self.cell_size_m,
+                self.config.vehicle,
+                spec.name,
+                self.clock,
             )
             for (s, _c), beat in sorted(census.heartbeats.items()):
                 if s == sysid:

@@ -25,7 +25,7 @@ from swarmctl.fleet import commands
 from swarmctl.fleet.commands import Commander, CommandError
 from swarmctl.fleet.flavours import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Flavour, flavour_for
 from swarmctl.fleet.link import MAV_AUTOPILOT_INVALID, Link
-from swarmctl.fleet.setpoints import SetpointStream, Target
+from swarmctl.fleet.setpoints import SetpointStream, StreamClock, Target
 from swarmctl.grid import Cell
 
 log = logging.getLogger(__name__)
@@ -67,7 +67,10 @@ class Vehicle:
         cell_size_m: float = 1.0,
         config: VehicleConfig | None = None,
         name: str | None = None,
+        clock: StreamClock | None = None,
     ) -> None:
+        """``clock``: a stream clock shared with other vehicles (the fleet's), owned by the
+        caller; without one the vehicle runs its own at ``config.setpoint_rate_hz``."""
         self.link = link
         self.sysid = sysid
         self.name = name or f"sys{sysid}"
@@ -103,9 +106,9 @@ class Vehicle:
         )
         self._updated = asyncio.Event()
         self._commander = Commander(link.mav, self._send, self._command_target)
-        self._stream = SetpointStream(
-            self._send_setpoint, self._capped(self.config.setpoint_rate_hz), self._watchdog_fired
-        )
+        self._own_clock = clock is None
+        self._clock = clock or StreamClock(self._capped(self.config.setpoint_rate_hz))
+        self._stream = SetpointStream(self._send_setpoint, self._clock, self._watchdog_fired)
         self._monitor: asyncio.Task[None] | None = None
         link.subscribe(sysid, self.handle)
 
@@ -114,12 +117,15 @@ class Vehicle:
         """Start the link monitor and the (idle) setpoint stream; needs a running loop."""
         if self._monitor is None:
             self._monitor = asyncio.create_task(self._watch_link(), name=f"{self.name} link")
-        self._stream.start(f"{self.name} setpoints")
+        if self._own_clock:
+            self._clock.start(f"{self.name} setpoints")
 
     async def aclose(self) -> None:
         """Stop streaming and the monitor, and leave the link."""
         self.link.unsubscribe(self.sysid)
-        await self._stream.aclose()
+        self._stream.detach()
+        if self._own_clock:
+            await self._clock.aclose()
         if self._monitor is not None:
             self._monitor.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -405,7 +411,7 @@ class Vehicle:
         self.feed_watchdog(self.config.offboard_feed_s)
         first = self._stream.sent
         needed = flavour.setpoints_before_offboard
-        wait_s = needed / self._stream.rate_hz + self.config.mode_confirm_timeout_s
+        wait_s = needed / self._clock.rate_hz + self.config.mode_confirm_timeout_s
         if not await _poll(lambda: self._stream.sent - first >= needed, wait_s):
             raise CommandError(None, "start_offboard", "setpoint stream did not start")
         await self.set_mode(flavour.offboard_mode)
@@ -449,8 +455,9 @@ class Vehicle:
         self._stream.feed(deadline_s)
 
     def set_stream_rate(self, rate_hz: float) -> None:
-        """Wall-clock setpoint rate (mission rate x speedup), capped at ``setpoint_rate_max_hz``."""
-        self._stream.rate_hz = self._capped(rate_hz)
+        """Wall-clock setpoint rate (mission rate x speedup), capped at ``setpoint_rate_max_hz``;
+        with a shared clock this sets the rate of every vehicle on it."""
+        self._clock.rate_hz = self._capped(rate_hz)
 
     def stop_stream(self) -> None:
         """Stop sending setpoints now (a deliberate stop: no watchdog event)."""

@@ -110,3 +110,35 @@ async def test_target_guard_refuses_and_reports(link):
     # the wall cell's centre (north 4 m from the start cell) was never sent
     assert peer.state.setpoints
     assert {(m.x, m.y, m.z) for _, m in peer.state.setpoints} == {(0.0, 4.0, -2.0)}
+
+
+async def test_shared_clock_streams_each_vehicle_and_trips_watchdogs_separately(link):
+    from swarmctl.fleet.setpoints import StreamClock
+
+    clock = StreamClock(50.0)
+    clock.start("test clock")
+    trips = []
+    try:
+        async with (
+            PeerAutopilot(link.local_address, PeerConfig(sysid=1)) as p1,
+            PeerAutopilot(link.local_address, PeerConfig(sysid=2)) as p2,
+            Vehicle(link, 1, clock=clock) as v1,
+            Vehicle(link, 2, clock=clock) as v2,
+        ):
+            v1.on_watchdog = lambda: trips.append(1)
+            v2.on_watchdog = lambda: trips.append(2)
+            await v1.wait_connected(2.0)
+            await v2.wait_connected(2.0)
+            for v in (v1, v2):
+                v.set_target((1, 1), 2.0)
+            v1.feed_watchdog(0.2)
+            t0 = time.monotonic()
+            for _ in range(10):
+                v2.feed_watchdog(0.2)
+                await asyncio.sleep(0.05)
+            t1 = time.monotonic()
+            assert trips == [1]
+            assert 9 <= _count_between(p1, t0, t1) <= 11  # 0.2 s at 50 Hz, then stopped
+            assert 23 <= _count_between(p2, t0, t1) <= 27  # the whole 0.5 s
+    finally:
+        await clock.aclose()
