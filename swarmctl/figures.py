@@ -111,7 +111,7 @@ class _MapView:
                 c=VICTIM_COLOUR,
                 edgecolors="darkred",
                 zorder=4,
-                label="victims",
+                label="victims" if d.exploration.victims else None,
             )
             ax.set_xlabel("column (east)")
             ax.set_ylabel("row (north)")

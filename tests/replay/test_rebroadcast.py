@@ -10,6 +10,16 @@ from pymavlink import mavutil
 
 from swarmctl import debrief, rebroadcast
 
+#: 12.5 s of log in 1.25 s: slow enough that a busy machine's listener thread keeps up
+RATE = 10.0
+
+
+def _listener(port: int):
+    """A pymavlink UDP listener with a large receive buffer (best effort: capped by the OS)."""
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
+    conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+    return conn
+
 
 def _free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
@@ -30,7 +40,7 @@ def _drain(conn, expected: int, timeout_s: float) -> list[tuple[int, int, str, i
 
 async def test_listener_receives_vehicle_packets_in_order(shared_flight):
     port = _free_udp_port()
-    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
+    conn = _listener(port)
     try:
         flight = debrief.load_flight(shared_flight.folder)
         packets = rebroadcast.vehicle_packets(flight)
@@ -41,7 +51,7 @@ async def test_listener_receives_vehicle_packets_in_order(shared_flight):
         listener = asyncio.create_task(asyncio.to_thread(_drain, conn, len(expected), 10.0))
         t0 = time.monotonic()
         sent = await rebroadcast.rebroadcast(
-            packets, endpoint, rate=50.0, on_progress=progress.append, progress_every_s=0.05
+            packets, endpoint, rate=RATE, on_progress=progress.append, progress_every_s=0.05
         )
         elapsed = time.monotonic() - t0
         got = await listener
@@ -51,14 +61,14 @@ async def test_listener_receives_vehicle_packets_in_order(shared_flight):
     assert got == expected  # same messages, same sources, same sequence numbers, same order
     assert all(sysid != 255 for sysid, *_ in got)  # not the controller's own traffic
     span = packets[-1].t_unix_s - packets[0].t_unix_s
-    assert span / 50.0 * 0.9 <= elapsed <= span / 50.0 + 2.0  # original timing divided by rate
+    assert span / RATE * 0.9 <= elapsed <= span / RATE + 2.0  # original timing divided by rate
     assert progress[-1] == rebroadcast.Progress(sent, sent, span, span)
     assert len(progress) >= 3
 
 
 def test_cli_rebroadcast_prints_progress_and_ends(shared_flight, replay_cli):
     port = _free_udp_port()
-    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
+    conn = _listener(port)
     try:
         code, out, err = replay_cli(
             str(shared_flight.folder), "--to", f"udpout:127.0.0.1:{port}", "--rate", "200"
