@@ -1,0 +1,119 @@
+"""The fleet layer flies sitl_mock vehicles: connect, arm, take off, offboard, move, land,
+for both flavours, on per-vehicle ports and on one shared network."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import socket
+
+import pytest
+
+from sitl_mock import MockConfig, MockFleet
+from swarmctl.fleet import Fleet, FleetConfig, Vehicle, VehicleConfig, VehicleSpec
+
+SPEEDUP = 5.0
+CELL_M = 2.0  # the mock's cell size in open space
+ALT_M = 2.0
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.asynccontextmanager
+async def _fed(vehicles: list[Vehicle], every_s: float = 0.05, deadline_s: float = 0.3):
+    """Feed the watchdogs like a live mission loop while the body runs."""
+
+    async def feed() -> None:
+        while True:
+            for v in vehicles:
+                v.feed_watchdog(deadline_s)
+            await asyncio.sleep(every_s)
+
+    task = asyncio.create_task(feed())
+    try:
+        yield
+    finally:
+        task.cancel()
+        await asyncio.gather(task, return_exceptions=True)
+
+
+async def _sortie(v: Vehicle, start: tuple[int, int]) -> None:
+    await v.wait_ready(10.0)
+    await v.arm()
+    await v.takeoff(ALT_M)
+    assert await v.wait_altitude(ALT_M, 0.5, 10.0), f"{v.name} altitude {v.altitude_m}"
+    v.set_target(start, ALT_M)
+    await v.start_offboard()
+    assert v.mode_name == v.flavour.offboard_mode
+    target = (start[0] + 1, start[1])
+    v.set_target(target, ALT_M, velocity_ff_ned=(1.0, 0.0, 0.0))
+    assert await v.wait_arrived(target, 0.3, 10.0), f"{v.name} at {v.position_ned}"
+    assert v.cell == target
+    await v.land()
+    assert await v.wait_landed(15.0)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+@pytest.mark.parametrize("shared", [False, True], ids=["per-vehicle", "network"])
+async def test_fleet_flies_the_mock(autopilot, shared):
+    network = f"udp:127.0.0.1:{_free_udp_port()}" if shared else None
+    mock_cfg = MockConfig(
+        count=2, autopilot=autopilot, speedup=SPEEDUP, base_port=0, network=network
+    )
+    async with MockFleet(mock_cfg) as mock:
+        starts = [(0, 0), (0, 1)]
+        specs = [
+            VehicleSpec(f"u{i}", s, connect=None if shared else mock.endpoints[i])
+            for i, s in enumerate(starts)
+        ]
+        config = FleetConfig(
+            discover_timeout_s=5.0,
+            vehicle=VehicleConfig(setpoint_rate_hz=20.0 * SPEEDUP),
+        )
+        net = mock.endpoints[0] if shared else None
+        async with Fleet(specs, CELL_M, network=net, config=config) as fleet:
+            vehicles = list(fleet.vehicles.values())
+            assert [v.sysid for v in vehicles] == [1, 2]
+            assert {v.flavour.name for v in vehicles} == {autopilot}
+            async with _fed(vehicles):
+                await asyncio.gather(
+                    *(_sortie(v, s) for v, s in zip(vehicles, starts, strict=True))
+                )
+            assert all(v.link_ok for v in vehicles)
+            assert len(fleet.links) == (1 if shared else 2)
+
+
+async def test_watchdog_lets_the_mock_failsafe_act():
+    """Stop feeding in offboard: the stream stops and the autopilot leaves offboard by itself."""
+    tripped = []
+    async with MockFleet(
+        MockConfig(count=1, autopilot="px4", speedup=SPEEDUP, base_port=0)
+    ) as mock:
+        specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
+        config = FleetConfig(
+            discover_timeout_s=5.0, vehicle=VehicleConfig(setpoint_rate_hz=20.0 * SPEEDUP)
+        )
+        async with Fleet(specs, CELL_M, config=config) as fleet:
+            v = fleet.vehicles["u0"]
+            v.on_watchdog = lambda: tripped.append(v.mode_name)
+            async with _fed([v]):
+                await v.wait_ready(10.0)
+                await v.arm()
+                await v.takeoff(ALT_M)
+                assert await v.wait_altitude(ALT_M, 0.5, 10.0)
+                v.set_target((0, 0), ALT_M)
+                await v.start_offboard()
+            # no more feeding: once the last deadline (start_offboard feeds offboard_feed_s) has
+            # passed the stream stops, then PX4's offboard-loss failsafe changes mode by itself
+            await asyncio.sleep(v.config.offboard_feed_s + 0.2)
+            assert tripped == ["OFFBOARD"] and not v.streaming
+            for _ in range(100):
+                if v.mode_name != "OFFBOARD":
+                    break
+                await asyncio.sleep(0.05)
+            assert v.mode_name != "OFFBOARD", "mock stayed in OFFBOARD without setpoints"
+            assert v.armed
