@@ -118,6 +118,7 @@ class Uav:
     link_ok: bool = True
     failed: str | None = None
     statustext: str = ""
+    reengage: asyncio.Task[None] | None = None
     pending: list[str] = field(default_factory=list)  # engine changes to apply between steps
 
     @property
@@ -510,7 +511,7 @@ class MissionLoop:
         for uid, cell in targets.items():
             u = self.uavs[uid]
             here = u.vehicle.cell or cell
-            u.vehicle.set_target(cell, alt, self._feed_forward(here, cell))
+            u.vehicle.set_target(cell, alt)  # position only: see docs/fly.md (feed-forward)
             if u.vehicle.target_cell != cell:  # refused by the guard: hold where it is
                 u.target = u.vehicle.target_cell or here
         waiting = set(targets)
@@ -525,7 +526,6 @@ class MissionLoop:
                     continue
                 if not u.arrived and self._at(u, u.target):
                     u.arrived = True
-                    u.vehicle.set_target(u.target, alt)  # brake: no feed-forward at the target
                     if capture:
                         u.capture_after_us = int((u.vehicle.time_boot_s or 0.0) * 1e6)
                 if u.arrived and (not capture or u.observation is not None):
@@ -545,14 +545,6 @@ class MissionLoop:
                         u.capture_after_us = int((u.vehicle.time_boot_s or 0.0) * 1e6)
             await asyncio.sleep(self.timing.tick_s)
         return {uid: self.uavs[uid].observation for uid in targets}
-
-    def _feed_forward(self, here: Cell, to: Cell) -> tuple[float, float, float]:
-        dn, de = to[0] - here[0], to[1] - here[1]
-        norm = math.hypot(dn, de)
-        if norm == 0:
-            return (0.0, 0.0, 0.0)
-        speed = self.mission.flight.speed_mps
-        return (speed * dn / norm, speed * de / norm, 0.0)
 
     def _at(self, u: Uav, cell: Cell | None) -> bool:
         p = u.vehicle.position_ned
@@ -622,6 +614,11 @@ class MissionLoop:
             reason = u.statustext or ("emergency" if v.armed else "disarmed in the air")
             self._fail(u, reason)
             return
+        offboard = v.flavour.offboard_mode if v.flavour else None
+        if u.link_ok and u.state in ("searching", "returning") and v.mode_name != offboard:
+            if u.reengage is None or u.reengage.done():
+                self._failsafe(u, "offboard_loss", f"autopilot switched to {v.mode_name}")
+                u.reengage = asyncio.get_running_loop().create_task(self._reengage(u))
         pct = v.battery_percent
         if pct is None:
             return
@@ -640,6 +637,11 @@ class MissionLoop:
             self._leave_search(u, "battery_low")
             if u.state in ("searching", "lost"):
                 self._set_state(u, "returning")
+
+    async def _reengage(self, u: Uav) -> None:
+        """The autopilot left offboard (its offboard-loss failsafe): stream and switch back."""
+        with contextlib.suppress(CommandError, TimeoutError):
+            await u.vehicle.start_offboard()
 
     async def _land_after_critical(self, u: Uav) -> None:
         with contextlib.suppress(CommandError, TimeoutError):
@@ -778,6 +780,9 @@ class MissionLoop:
     def _finish(self, code: int) -> None:
         engine = self.engine
         if engine is not None:
+            explored = int(engine.explored_cells)
+            percent = 100.0 * explored / max(1, self.reachable_cells)
+            self._emit("coverage", explored_cells=explored, percent=round(percent, 1))
             self._emit(
                 "belief",
                 rows=engine.belief.to_rows(),
