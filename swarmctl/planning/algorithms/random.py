@@ -1,5 +1,7 @@
-"""Random search. Default ``mode: frontier``: a uniformly random reachable frontier is chosen
-and followed to arrival by the shortest path (random frontier search). ``mode: walk`` is the
+"""Random search. Default ``mode: frontier``: a uniformly random reachable frontier, among those
+at most ``slack_steps`` (2) farther than the nearest, is chosen and followed by the shortest
+path until seen (random frontier search; drawing among all reachable frontiers oscillates
+between the branches of a maze and exhausts the battery on every paper map). ``mode: walk`` is the
 pure random walk over admissible moves (the issue's literal wording), which on a maze needs of
 the order of n^2 steps, far from the paper's random-search numbers; see docs/algorithms.md."""
 
@@ -23,6 +25,11 @@ class RandomParams:
 
     mode: str = "frontier"
     """``frontier`` (random reachable frontier target) or ``walk`` (random admissible moves)."""
+    candidates: int = 0
+    """frontier mode: draw among at most this many nearest reachable frontiers (0 = all)."""
+    slack_steps: int = 2
+    """frontier mode: only frontiers at most this many steps farther than the nearest one
+    (-1 = every reachable frontier)."""
 
     def __post_init__(self) -> None:
         require(
@@ -34,12 +41,13 @@ class RandomParams:
 
 class RandomSearch(FrontierPlanner):
     name = "random"
-    candidates = 0  # every reachable frontier
 
     def __init__(self, params: RandomParams, seed: int) -> None:
         super().__init__()
         self.params = params
         self.seed = seed
+        self.candidates = params.candidates
+        self.slack = params.slack_steps
         self.rngs: dict[str, np.random.Generator] = {}
 
     def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
