@@ -165,8 +165,11 @@ class Vehicle:
     def set_battery_fraction(self, fraction: float) -> None:
         """Set the remaining charge (0..1); levels above it may trigger again later."""
         self.battery_fraction = max(0.0, min(1.0, float(fraction)))
-        self._battery_fired = {b.level for b in self.flavour.battery
-                               if self.battery_fraction <= self.params[b.threshold_param]}
+        self._battery_fired = {
+            b.level for b in self.flavour.battery
+            if b.level in self._battery_fired
+            and self.battery_fraction <= self.params[b.threshold_param]
+        }
 
     def set_gps_available(self, available: bool) -> None:
         """GPS lost or back (no effect when the mission is GPS-denied: there is none)."""
@@ -763,6 +766,7 @@ class Vehicle:
                 self._taking_off = False
                 if b == TAKEOFF:
                     self._enter(self.flavour.mode(self.flavour.hold_mode))
+                    self._target = t  # hold at the takeoff altitude, not where it is now
         elif b == RTL:
             if self._rtl_phase == "climb" and abs(self.d - t.pos[2]) < _ARRIVE_ALT_M:
                 self._rtl_phase = "return"
