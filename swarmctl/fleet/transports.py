@@ -52,6 +52,11 @@ class Transport:
 class _Datagrams(asyncio.DatagramProtocol):
     def __init__(self, owner: UdpTransport) -> None:
         self.owner = owner
+        self.closed: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if not self.closed.done():
+            self.closed.set_result(None)
 
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
         self.owner._received(data, addr)
@@ -66,6 +71,7 @@ class UdpTransport(Transport):
     def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
         super().__init__(endpoint, on_bytes)
         self._transport: asyncio.DatagramTransport | None = None
+        self._protocol: _Datagrams | None = None
         self._peers: dict[Peer, None] = {}  # insertion-ordered set of addresses heard from
         self._remote = (endpoint.host, endpoint.port)
 
@@ -74,11 +80,11 @@ class UdpTransport(Transport):
         ep = self.endpoint
         try:
             if ep.scheme == "udpin":
-                self._transport, _ = await loop.create_datagram_endpoint(
+                self._transport, self._protocol = await loop.create_datagram_endpoint(
                     lambda: _Datagrams(self), local_addr=(ep.host, ep.port)
                 )
             else:
-                self._transport, _ = await loop.create_datagram_endpoint(
+                self._transport, self._protocol = await loop.create_datagram_endpoint(
                     lambda: _Datagrams(self), remote_addr=self._remote
                 )
                 self._peers[self._remote] = None
@@ -112,9 +118,13 @@ class UdpTransport(Transport):
         return self._transport.get_extra_info("sockname")[:2]
 
     async def close(self) -> None:
+        """Close and wait until the socket is released (the port can be bound again)."""
         if self._transport is not None:
             self._transport.close()
             self._transport = None
+        if self._protocol is not None:
+            await self._protocol.closed
+            self._protocol = None
 
 
 class _StreamPeers:

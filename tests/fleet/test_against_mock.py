@@ -117,3 +117,28 @@ async def test_watchdog_lets_the_mock_failsafe_act():
                 await asyncio.sleep(0.05)
             assert v.mode_name != "OFFBOARD", "mock stayed in OFFBOARD without setpoints"
             assert v.armed
+
+
+async def test_signed_fleet_flies_a_signing_mock_and_unsigned_commands_are_refused():
+    from swarmctl.fleet import CommandError, SigningConfig
+
+    key = bytes(range(32))
+    mock_cfg = MockConfig(
+        count=1, autopilot="ardupilot", speedup=SPEEDUP, base_port=0, signing_key=key
+    )
+    config = FleetConfig(discover_timeout_s=5.0, vehicle=VehicleConfig(command_retries=1))
+    async with MockFleet(mock_cfg) as mock:
+        specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
+        async with Fleet(
+            specs, CELL_M, signing=SigningConfig(key, require=True), config=config
+        ) as fleet:
+            v = fleet.vehicles["u0"]
+            await v.wait_ready(10.0)
+            await v.arm()
+            assert v.armed
+            assert all(link.stats.refused_signatures == 0 for link in fleet.links.values())
+            await v.disarm()
+        async with Fleet(specs, CELL_M, config=config) as unsigned:
+            v = unsigned.vehicles["u0"]  # it hears the signed vehicle, which ignores us
+            with pytest.raises(CommandError, match="arm: no COMMAND_ACK"):
+                await v.arm()
