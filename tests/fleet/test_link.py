@@ -174,12 +174,14 @@ async def test_tcp_client_retries_until_the_server_appears():
     with socket.socket() as probe:  # a free port nobody listens on yet
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    received = bytearray()
+    heard: list = []
 
     async def serve(reader, writer):
         writer.write(b"".join(_packets(4, 3)))
         await writer.drain()
-        received.extend(await reader.read(4096))
+        parser = mavlink.MAVLink(None)
+        while not heard and (data := await reader.read(4096)):
+            heard.extend(parser.parse_buffer(data) or [])
         writer.close()
 
     async with Link(f"tcp:127.0.0.1:{port}", LinkConfig(heartbeat_interval_s=0.05)) as link:
@@ -187,7 +189,6 @@ async def test_tcp_client_retries_until_the_server_appears():
         await asyncio.sleep(0.3)  # client is backing off against a closed port
         server = await asyncio.start_server(serve, "127.0.0.1", port)
         async with server:
-            assert await _until(lambda: len(got) == 3, 4.0)
-            assert await _until(lambda: len(received) > 0, 2.0)
-    beats = mavlink.MAVLink(None).parse_buffer(bytes(received)) or []
-    assert beats and beats[0].get_type() == "HEARTBEAT"
+            assert await _until(lambda: len(got) == 3, 5.0)
+            assert await _until(lambda: len(heard) > 0, 5.0)
+    assert heard[0].get_type() == "HEARTBEAT" and heard[0].get_srcSystem() == 255
