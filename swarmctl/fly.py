@@ -16,7 +16,7 @@ from swarmctl.errors import UserError
 from swarmctl.mission_loop import FlyOptions, fly
 
 #: Default speedup of the embedded mock: a bundled mission flies in well under a minute.
-DEFAULT_MOCK_SPEEDUP = 20.0
+DEFAULT_MOCK_SPEEDUP = 10.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

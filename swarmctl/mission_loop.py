@@ -48,7 +48,7 @@ class FlyOptions:
 
     mission_path: Path
     speedup: float | None = None
-    default_mock_speedup: float = 20.0
+    default_mock_speedup: float = 10.0
     autopilot: str = "px4"
     logs_dir: Path = Path("logs")
     live: bool = True
