@@ -23,7 +23,7 @@ async def _airborne(gcs: Pymav, v, autopilot: str) -> None:
     assert await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
     alt = float("nan") if autopilot == "px4" else 2.5
     assert await gcs.command(M.MAV_CMD_NAV_TAKEOFF, *[0.0] * 6, alt) == M.MAV_RESULT_ACCEPTED
-    await until(lambda: v.position_ned[2] < -2.2, 8, "airborne")
+    await until(lambda: v.landed_state == M.MAV_LANDED_STATE_IN_AIR, 8, "airborne")
 
 
 async def test_px4_refuses_offboard_without_setpoint_then_falls_back_to_hold() -> None:
@@ -175,8 +175,10 @@ async def test_flying_into_a_wall_is_a_crash(tmp_path: Path) -> None:
             await _airborne(gcs, a, "px4")
             assert a.position_ned[2] == -1.5 or abs(a.position_ned[2] + 1.5) < 0.3
             gcs.setpoint(0.0, 2.0, -1.5)  # cell (2, 1): free
-            gcs.conn.set_mode("OFFBOARD")
-            await until(lambda: a.mode_name == "OFFBOARD", 3, "offboard")
+            # DO_SET_MODE by number: the companion's heartbeat (component 191) would make
+            # mavutil.set_mode guess the wrong autopilot
+            offboard = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 6, 0)
+            assert await gcs.command(M.MAV_CMD_DO_SET_MODE, *offboard) == M.MAV_RESULT_ACCEPTED
 
             def east(x: float) -> bool:
                 gcs.setpoint(0.0, x, -1.5)
