@@ -20,6 +20,9 @@ from swarmctl.stats import mean_ci95  # noqa: E402
 if TYPE_CHECKING:
     from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns
 
+#: the paper's method, drawn thicker
+HIGHLIGHT = "gwo-iql"
+
 
 def _padded(records: list[RunRecord]) -> np.ndarray:
     """(runs, steps) explored cells, each curve held at its final value to the longest run."""
@@ -42,10 +45,11 @@ def coverage_figure(scenario: ScenarioRuns, algorithms: tuple[str, ...], path: P
                 continue
             mean, half = mean_ci95(_padded(records))
             steps = np.arange(len(mean))
-            (line,) = ax.plot(steps, mean, label=alg, linewidth=1.4)
+            width = 2.4 if alg == HIGHLIGHT else 1.3
+            (line,) = ax.plot(steps, mean, label=alg, linewidth=width)
             ax.fill_between(steps, mean - half, mean + half, color=line.get_color(), alpha=0.2)
         reachable = max(r.reachable_cells for r in scenario.records)
-        ax.axhline(reachable, color="grey", linestyle=":", linewidth=1, label="reachable cells")
+        ax.axhline(reachable, color="black", linestyle=":", linewidth=1, label="reachable cells")
         ax.set_xlabel("joint step")
         ax.set_ylabel("explored cells")
         runs = len(scenario.records) // max(1, len(algorithms))
