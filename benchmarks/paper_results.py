@@ -51,6 +51,34 @@ def compare(a: dict[str, Any], b: dict[str, Any], larger_better: bool) -> tuple[
     return better, "" if clear else "within CI"
 
 
+def _metrics(sc: dict[str, Any]) -> list[tuple[str, tuple[str, ...], bool]]:
+    explored = ("explored cells @100 (1 UAV) / @200", _explored_path(sc), True)
+    return list(METRICS) + [explored]
+
+
+def rank_table(doc: dict[str, Any]) -> list[str]:
+    """Rank of gwo-iql per scenario and metric: 1 + how many algorithms beat it."""
+    n = len(doc["algorithms"])
+    lines = [
+        "| Map | " + " | ".join(label for label, _, _ in _metrics(doc["scenarios"][0])) + " |",
+        "|---|" + "---|" * len(_metrics(doc["scenarios"][0])),
+    ]
+    for sc in doc["scenarios"]:
+        cells = []
+        for _, path, larger in _metrics(sc):
+            ours = _get(sc["results"][OURS], path)
+            better = [
+                a
+                for a in doc["algorithms"]
+                if a != OURS and compare(_get(sc["results"][a], path), ours, larger)[0]
+            ]
+            cells.append(
+                f"{1 + len(better)} of {n}" + (f" (behind {', '.join(better)})" if better else "")
+            )
+        lines.append(f"| {sc['name']} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def ordering_statements(doc: dict[str, Any]) -> list[str]:
     """One line per baseline and metric: where gwo-iql beats it and where it does not."""
     scenarios = doc["scenarios"]
@@ -96,6 +124,9 @@ def render(doc: dict[str, Any], date: str) -> str:
         'with a better mean; "within CI" = the two 95 % intervals overlap, so the order is '
         "not established by 20 runs):",
     ]
+    parts += ["", f"Rank of {OURS} among all algorithms (1 = best):", ""]
+    parts += rank_table(doc)
+    parts += ["", "Per baseline:"]
     parts += ordering_statements(doc)
     return "\n".join(parts) + "\n"
 
