@@ -144,3 +144,28 @@ def test_missing_and_invalid_mission_files_are_one_line_and_exit_2(tmp_path, cap
     assert exit_code(["bench", str(bad), "--jobs", "1"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "bad.yaml" in err
+
+
+def test_max_steps_override_cuts_runs_and_leaves_unreached_metrics_out(missions, tmp_path):
+    out = tmp_path / "short.json"
+    argv = [
+        "bench",
+        str(missions[1]),
+        "--runs",
+        "2",
+        "--jobs",
+        "1",
+        "--algorithms",
+        "random",
+        "--max-steps",
+        "5",
+        "--json",
+        str(out),
+    ]
+    assert main(argv) == 0
+    doc = json.loads(out.read_text())
+    res = doc["scenarios"][0]["results"]["random"]
+    assert doc["scenarios"][0]["max_steps"] == 5 and "--max-steps 5" in doc["command"]
+    assert res["steps_to_full_map"] == {"mean": None, "ci95": None, "runs": 0}
+    assert res["success_rate"] == 0.0
+    assert res["explored_at"]["200"]["runs"] == 2  # the final value of each short run
