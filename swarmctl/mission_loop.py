@@ -442,7 +442,7 @@ class MissionLoop:
     async def _come_home(self) -> None:
         """Every flying UAV returns to its start cell along known-free cells, then lands."""
         for u in self.uavs.values():
-            if u.state == "searching":
+            if u.state == "searching" or (u.state == "lost" and u.link_ok):
                 self._set_state(u, "returning")
         stalled = 0
         while True:
@@ -615,7 +615,7 @@ class MissionLoop:
             self._fail(u, reason)
             return
         offboard = v.flavour.offboard_mode if v.flavour else None
-        if u.link_ok and u.state in ("searching", "returning") and v.mode_name != offboard:
+        if u.link_ok and u.state in ("searching", "returning", "lost") and v.mode_name != offboard:
             if u.reengage is None or u.reengage.done():
                 self._failsafe(u, "offboard_loss", f"autopilot switched to {v.mode_name}")
                 u.reengage = asyncio.get_running_loop().create_task(self._reengage(u))
