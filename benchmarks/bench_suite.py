@@ -35,8 +35,10 @@ def main(argv: list[str] | None = None) -> int:
         alg: sum(r.compute_time_s for s in result.scenarios for r in s.by_algorithm(alg))
         for alg in ALGORITHMS
     }
-    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
-    child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # largest child
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    self_kb, child_kb = own.ru_maxrss, children.ru_maxrss  # KiB on Linux; largest child
+    cpu_s = own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
     print(
         f"paper suite: {len(missions)} scenarios x {len(ALGORITHMS)} algorithms x "
         f"{args.runs} runs = {runs} runs, --jobs {args.jobs}"
@@ -45,7 +47,11 @@ def main(argv: list[str] | None = None) -> int:
         f"wall time          {result.wall_time_s:8.1f} s   (target < {TARGET_WALL_S:.0f} s: "
         f"{'met' if result.wall_time_s < TARGET_WALL_S else 'NOT met'})"
     )
-    print(f"joint decisions    {result.decisions:8d}")
+    print(
+        f"CPU time           {cpu_s:8.1f} s   ({cpu_s / (args.jobs * result.wall_time_s):.0%} of "
+        f"{args.jobs} CPUs over the wall time; less means other load on the machine)"
+    )
+    print(f"UAV decisions      {result.decisions:8d}   (one per live UAV per joint step)")
     print(f"decisions / s      {result.decisions / result.wall_time_s:8.0f}   (wall, all workers)")
     print(
         f"peak RSS           {self_kb / 1024:8.1f} MiB main, {child_kb / 1024:.1f} MiB "

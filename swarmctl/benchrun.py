@@ -227,10 +227,14 @@ def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchR
     else:
         with ProcessPoolExecutor(max_workers=config.jobs) as pool:
             futures = {pool.submit(_run_chunk, *args): (m, alg) for m, alg, args in work}
-            # the bounds are computed here while the workers run
-            bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
-            for future in as_completed(futures):
-                collect(*futures[future], future.result())
+            try:
+                # the bounds are computed here while the workers run
+                bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
+                for future in as_completed(futures):
+                    collect(*futures[future], future.result())
+            except BaseException:  # Ctrl-C or a failed run: do not start the rest
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
     scenarios = []
     for m, path in enumerate(paths):
         mission = _mission(path, config.max_steps)
