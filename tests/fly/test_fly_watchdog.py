@@ -1,0 +1,60 @@
+"""Failsafe honesty: when the decision loop stalls, setpoints stop and the autopilot's own
+offboard-loss failsafe acts; when the loop comes back the mission goes on."""
+
+from __future__ import annotations
+
+import asyncio
+import io
+import json
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from swarmctl import mission_loop
+from swarmctl.mission_loop import FlyOptions, MissionLoop, fly
+from swarmctl.records import read_events, read_tlog
+from tests.fly.conftest import MISSIONS
+
+STALL_S = 2.0
+
+
+async def test_a_stalled_loop_stops_the_stream_and_the_autopilot_holds(tmp_path, monkeypatch):
+    original = MissionLoop._fly_to
+    calls = {"n": 0}
+
+    async def stalling(self, targets, capture):
+        calls["n"] += 1
+        if calls["n"] == 8:  # the decision loop hangs (the event loop does not)
+            await asyncio.sleep(STALL_S)
+        return await original(self, targets, capture)
+
+    monkeypatch.setattr(mission_loop.MissionLoop, "_fly_to", stalling)
+    code = await fly(
+        FlyOptions(
+            mission_path=MISSIONS / "quickstart.yaml",
+            logs_dir=tmp_path,
+            live=False,
+            out=io.StringIO(),
+        )
+    )
+    assert code == 0
+    (flight,) = list(tmp_path.iterdir())
+    events = read_events(flight / "events.jsonl").events
+    kinds = {(e["uav"], e["kind"]) for e in events if e["type"] == "failsafe"}
+    assert {("uav1", "watchdog"), ("uav2", "watchdog")} <= kinds
+    assert {("uav1", "offboard_loss"), ("uav2", "offboard_loss")} <= kinds
+    report = json.loads((flight / "report.json").read_text())
+    assert report["victims"]["found"] == 2
+    assert [u["state"] for u in report["uavs"]] == ["landed", "landed"]
+    # on the wire: one gap in our setpoints per UAV, longer than the watchdog deadline and
+    # shorter than the stall (the stream stopped after the deadline, not at the stall's end)
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    sent: dict[int, list[float]] = {1: [], 2: []}
+    for rec in read_tlog(flight / "flight.tlog").records:
+        for m in parser.parse_buffer(rec.packet) or []:
+            if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.get_srcSystem() == 255:
+                sent[m.target_system].append(rec.t_unix_s)
+    for times in sent.values():
+        gap = float(np.max(np.diff(times)))
+        assert 1.0 < gap < STALL_S + 1.0, gap
