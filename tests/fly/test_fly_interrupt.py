@@ -1,0 +1,66 @@
+"""Ctrl-C: streaming stops, UAVs are told to land, records are closed, exit code 130."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from swarmctl.records import read_events, read_tlog
+from tests.fly.conftest import MISSIONS
+
+
+def test_ctrl_c_lands_closes_records_and_exits_130(tmp_path):
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "swarmctl",
+            "fly",
+            str(MISSIONS / "quickstart.yaml"),
+            "--no-live",
+            "--logs",
+            str(tmp_path),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            flights = list(tmp_path.iterdir())
+            if flights and (flights[0] / "events.jsonl").exists():
+                text = (flights[0] / "events.jsonl").read_text()
+                if text.count('"decision"') >= 6:
+                    break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "swarmctl fly: interrupted"
+    (flight,) = list(tmp_path.iterdir())
+    events = read_events(flight / "events.jsonl")
+    assert events.stopped_at_line is None
+    assert events.events[-1]["type"] == "mission_end"
+    assert events.events[-1]["reason"] == "interrupted"
+    report = json.loads((flight / "report.json").read_text())
+    assert report["end_reason"] == "interrupted"
+    assert "# Mission report" in out
+    # both UAVs were told to land: DO_SET_MODE to PX4 LAND (main 4, sub 6) on the wire
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    told = set()
+    for rec in read_tlog(flight / "flight.tlog").records:
+        for m in parser.parse_buffer(rec.packet) or []:
+            if m.get_type() == "COMMAND_LONG" and m.command == 176 and m.get_srcSystem() == 255:
+                if (m.param2, m.param3) == (4, 6):
+                    told.add(m.target_system)
+    assert told == {1, 2}
