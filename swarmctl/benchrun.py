@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -137,6 +138,12 @@ def _mission(path: str, max_steps: int | None) -> Mission:
     return mission
 
 
+def _worker_init() -> None:
+    """Ctrl-C ends a worker at once (instead of raising into its current run and going on
+    with the queued ones), so an interrupted bench stops promptly."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _run_chunk(
     path: str, max_steps: int | None, algorithm: str, runs: tuple[int, ...], seed0: int
 ) -> list[RunRecord]:
@@ -225,7 +232,7 @@ def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchR
         for m, algorithm, args in work:
             collect(m, algorithm, _run_chunk(*args))
     else:
-        with ProcessPoolExecutor(max_workers=config.jobs) as pool:
+        with ProcessPoolExecutor(max_workers=config.jobs, initializer=_worker_init) as pool:
             futures = {pool.submit(_run_chunk, *args): (m, alg) for m, alg, args in work}
             try:
                 # the bounds are computed here while the workers run
