@@ -1,4 +1,4 @@
-"""Run every benchmark in this folder, one after the other, and print their figures.
+"""Run every ``bench_*.py`` in this folder with its defaults, one after the other.
 
 python benchmarks/run_all.py
 """
@@ -9,15 +9,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-SCRIPTS = ("bench_decision.py", "bench_suite.py")
-
 
 def main() -> int:
     here = Path(__file__).resolve().parent
     status = 0
-    for name in SCRIPTS:
-        print(f"== {name}", flush=True)
-        status |= subprocess.run([sys.executable, str(here / name)], check=False).returncode
+    for script in sorted(here.glob("bench_*.py")):
+        print(f"== {script.name}", flush=True)
+        status |= subprocess.run([sys.executable, str(script)], check=False).returncode
     return status
 
 
