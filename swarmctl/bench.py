@@ -73,6 +73,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
     for flag, path in (("--json", args.json), ("--csv", args.csv)):
         if path is not None and not path.resolve().parent.is_dir():
             raise UserError(f"{flag}: directory of {path} does not exist")
+    if args.figures is not None and args.figures.exists() and not args.figures.is_dir():
+        raise UserError(f"--figures: {args.figures} is not a directory")
     return BenchConfig(
         missions=missions,
         algorithms=_algorithms(args.algorithms),

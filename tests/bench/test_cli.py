@@ -121,6 +121,7 @@ def test_command_writes_tables_json_csv_and_figures(missions, tmp_path, capsys):
         (["--runs", "many"], "--runs"),
         (["--json", "/nonexistent-dir-h3/x.json"], "--json"),
         (["--suite", "paper"], "--suite"),
+        (["--figures", __file__], "--figures"),
     ],
 )
 def test_user_mistakes_are_one_line_and_exit_2(missions, capsys, extra, needle):
