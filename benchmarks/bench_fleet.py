@@ -188,7 +188,7 @@ MAVSDK_SCRIPT = textwrap.dedent(
         insts, found, counts = [], 0, [0] * n
         for i in range(n):
             m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-            m.add_any_connection(f"udpin://127.0.0.1:{base + i}")
+            await m.add_any_connection(f"udpin://127.0.0.1:{base + i}")
             insts.append(m)
         systems = await asyncio.gather(*(m.first_autopilot(10.0) for m in insts))
         found = sum(s is not None for s in systems)
