@@ -14,7 +14,7 @@ import numpy as np
 
 from swarmctl.grid import Cell
 from swarmctl.planning.frontier import BLOCKED, FREE, UNKNOWN, FrontierSet
-from swarmctl.planning.paths import grid_graph
+from swarmctl.planning.paths import PathFinder, grid_graph
 from swarmctl.sensor import Observation, Scan, SensorModel, observed_cells
 
 __all__ = ["BLOCKED", "FREE", "UNKNOWN", "BeliefMap"]
@@ -49,6 +49,8 @@ class BeliefMap:
         state.setflags(write=False)
         self.state = state
         self.frontier = FrontierSet(self.graph, self.cells)
+        #: nearest-frontier searches on the known-free cells (trees cached per version)
+        self.paths = PathFinder(self.graph, self.cells, FREE)
         self.free_count = 0
         self.version = 0
         #: frontier cells found unobservable (reached their approach cell, still unknown) or
@@ -75,6 +77,7 @@ class BeliefMap:
         if changed:
             self.version += 1
             self.frontier.update(changed)
+            self.paths.changed()
         return changed
 
     def blacklist_unobservable(self, cell: Cell) -> None:

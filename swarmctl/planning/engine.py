@@ -14,8 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swarmctl.grid import Cell, apply_action
-from swarmctl.planning.belief import FREE, BeliefMap
-from swarmctl.planning.paths import search
+from swarmctl.planning.belief import BeliefMap
 from swarmctl.planning.planner import Planner
 from swarmctl.planning.reservations import resolve
 from swarmctl.planning.reward import RewardParams, step_reward
@@ -281,9 +280,7 @@ class MissionEngine:
         if any(self._route_reaches_frontier(a) for a in self.live):
             return True
         starts = [belief.graph.index(self.positions[a]) for a in self.live]
-        found = search(
-            belief.graph, belief.cells, FREE, starts, belief.frontier.cells, 1, (), belief.blacklist
-        )
+        found = belief.paths.search(starts, belief.frontier.cells, 1, excluded=belief.blacklist)
         return bool(found.goals)
 
     def _route_reaches_frontier(self, agent: str) -> bool:

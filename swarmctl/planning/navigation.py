@@ -13,8 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from swarmctl.grid import Cell
-from swarmctl.planning.belief import FREE
-from swarmctl.planning.paths import SearchResult, search
+from swarmctl.planning.paths import SearchResult
 from swarmctl.planning.view import PlannerView
 
 #: (frontier cell, path distance to its approach cell, approach cell), flat indices
@@ -59,20 +58,12 @@ class Navigator:
         than ``slack`` steps beyond the nearest (-1 = any distance)."""
         belief = view.belief
         graph = belief.graph
-        avoid: set[int] = set()
+        avoid: frozenset[int] = frozenset()
         if avoid_others:
-            avoid = {graph.index(c) for c in view.others(agent)}
+            avoid = frozenset(graph.index(c) for c in view.others(agent))
         start = graph.index(view.positions[agent])
-        return search(
-            graph,
-            belief.cells,
-            FREE,
-            [start],
-            belief.frontier.cells,
-            k,
-            avoid,
-            belief.blacklist,
-            slack=slack,
+        return belief.paths.search(
+            [start], belief.frontier.cells, k, avoid, belief.blacklist, slack=slack
         )
 
     def _follow(self, agent: str, view: PlannerView) -> int | None:

@@ -1,21 +1,25 @@
 """Shortest paths on the 8-connected grid without corner cutting (Dijkstra of Eq. 1 with unit
 step costs, i.e. breadth-first search, since every move is one step of the mission clock).
 
-Two forms: :func:`distance_field` (whole-grid, for the truth and the oracle bounds) and
-:class:`GridGraph` + :func:`search` (flat cell indices, early termination, plain Python: the
-planners ask "which frontiers are nearest" dozens of times per mission and usually find them
-within a few cells, where a whole-grid field would waste milliseconds).
+:func:`search` is the breadth-first search in plain Python over flat cell indices, with early
+termination: the planners ask "which frontiers are nearest" dozens of times per mission and
+usually find them within a few cells. :mod:`swarmctl.planning.compiled` builds the same trees
+in compiled code, which wins once a search walks a large part of the map (a far frontier).
+:class:`PathFinder` is the one entry point the planners use: it runs :func:`search` while it
+stays small and switches to the compiled tree otherwise, caching trees until the map changes.
+:func:`distance_field` (the truth, hazards, oracle bounds) is the compiled whole-grid form.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Container, Sequence
+from collections.abc import Container, Mapping, Sequence, Set
 from functools import lru_cache
 
 import numpy as np
 
 from swarmctl.grid import ACTIONS, Cell
+from swarmctl.planning.compiled import CompiledGrid, Tree, nearest_goals
 
 UNREACHABLE = -1
 
@@ -23,16 +27,19 @@ UNREACHABLE = -1
 def distance_field(passable: np.ndarray, sources: list[Cell] | tuple[Cell, ...]) -> np.ndarray:
     """Steps from the nearest source to every cell (``UNREACHABLE`` where none reaches).
 
-    ``passable`` is a bool array; a diagonal step needs both side cells passable.
+    ``passable`` is a bool array; a diagonal step needs both side cells passable. Sources on
+    impassable cells are ignored.
     """
-    graph = grid_graph((int(passable.shape[0]), int(passable.shape[1])))
-    ok = bytearray(np.ascontiguousarray(passable, dtype=np.uint8).tobytes())
-    starts = [graph.index(c) for c in sources if passable[c]]
+    passable = np.asarray(passable, dtype=bool)
+    shape = (int(passable.shape[0]), int(passable.shape[1]))
+    grid = compiled_grid(shape)
+    grid.load(passable)
+    cols = shape[1]
+    starts = [int(r) * cols + int(c) for r, c in sources if passable[r, c]]
     dist = np.full(passable.size, UNREACHABLE, dtype=np.int32)
-    tree = search(graph, ok, 1, starts)
-    for cell, d in tree.dist.items():
-        dist[cell] = d
-    return dist.reshape(passable.shape)
+    tree = grid.tree(starts)
+    dist[tree.order] = tree.distances(np.arange(tree.order.size))
+    return dist.reshape(shape)
 
 
 class GridGraph:
@@ -79,22 +86,36 @@ def grid_graph(shape: tuple[int, int]) -> GridGraph:
     return GridGraph(shape)
 
 
+@lru_cache(maxsize=4)
+def compiled_grid(shape: tuple[int, int]) -> CompiledGrid:
+    """A scratch compiled grid per shape for :func:`distance_field` (reloaded on every call)."""
+    return CompiledGrid(shape)
+
+
 class SearchResult:
-    """BFS tree of :func:`search`: distances, parents and the goals met, in order of distance."""
+    """The goals a search met, in the order met, and the BFS parents for their paths.
 
-    __slots__ = ("dist", "parent", "goals")
+    ``parent`` maps a reached cell to the cell it was reached from; sources map to ``root``.
+    """
 
-    def __init__(self) -> None:
-        self.dist: dict[int, int] = {}
-        self.parent: dict[int, int] = {}
-        self.goals: list[tuple[int, int, int]] = []  # (goal, distance, reached-from cell)
+    __slots__ = ("goals", "parent", "root")
+
+    def __init__(
+        self, goals: list[tuple[int, int, int]], parent: Mapping[int, int] | Tree, root: int
+    ) -> None:
+        self.goals = goals  # (goal, distance, reached-from cell)
+        self.parent = parent
+        self.root = root
 
     def path_to(self, cell: int) -> list[int]:
         """Cells from the first step after the source to ``cell`` (empty for a source)."""
+        if isinstance(self.parent, Tree):
+            return self.parent.path_to(cell)
         out: list[int] = []
-        while self.parent[cell] >= 0:
+        parent = self.parent
+        while parent[cell] != self.root:
             out.append(cell)
-            cell = self.parent[cell]
+            cell = parent[cell]
         out.reverse()
         return out
 
@@ -110,19 +131,22 @@ def search(
     excluded: Container[int] = (),
     max_dist: int = -1,
     slack: int = -1,
-) -> SearchResult:
+    budget: int = -1,
+) -> SearchResult | None:
     """Breadth-first search over cells whose ``passable`` byte equals ``free_value``.
 
     Every expanded cell ``u`` offers its edge neighbours that are in ``goals`` and not in
     ``excluded`` (frontier cells observed from ``u``); the first time a goal is offered it is
-    recorded with ``dist[u]`` and ``u`` (so goals come out in non-decreasing distance), and the
-    search stops once ``max_goals`` distinct goals are found (0 = no limit). Cells in ``avoid``
-    are never entered (sources excepted). With ``max_dist >= 0`` no cell farther is expanded;
-    with ``slack >= 0`` none farther than ``slack`` steps beyond the first goal found.
+    recorded with its distance ``dist[u]`` and ``u`` (so goals come out in non-decreasing
+    distance), and the search stops once ``max_goals`` distinct goals are found (0 = no limit).
+    Cells in ``avoid`` are never entered (sources excepted). With ``max_dist >= 0`` no cell
+    farther is expanded; with ``slack >= 0`` none farther than ``slack`` steps beyond the first
+    goal found. With ``budget >= 0`` the search gives up (None) before expanding more cells.
     """
-    result = SearchResult()
-    dist = result.dist
-    parent = result.parent
+    dist: dict[int, int] = {}
+    parent: dict[int, int] = {}
+    found: list[tuple[int, int, int]] = []
+    result = SearchResult(found, parent, -1)
     queue: deque[int] = deque()
     for s in sources:
         if s not in dist:
@@ -130,10 +154,12 @@ def search(
             parent[s] = -1
             queue.append(s)
     seen_goals: set[int] = set()
-    found = result.goals
     moves = graph.moves
     faces = graph.faces
     while queue:
+        if budget == 0:
+            return None
+        budget -= 1
         u = queue.popleft()
         du = dist[u]
         if du == max_dist + 1 and max_dist >= 0:
@@ -158,3 +184,66 @@ def search(
             parent[v] = u
             queue.append(v)
     return result
+
+
+class PathFinder:
+    """Nearest-goal searches on a byte map that changes over time (the belief).
+
+    Same results as :func:`search` on the map's current bytes. A search first runs in plain
+    Python with at most ``budget`` expanded cells (cheap when the goals are near); past that,
+    the compiled BFS of the whole reachable map answers, and its tree is kept for later
+    searches from the same sources until :meth:`changed` is called (the other planners' and
+    UAVs' searches of one joint step reuse it).
+    """
+
+    def __init__(
+        self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 256
+    ) -> None:
+        self.graph = graph
+        self.cells = cells
+        self.free_value = free_value
+        self.budget = budget
+        self._grid: CompiledGrid | None = None
+        self._loaded = False
+        self._trees: dict[tuple[tuple[int, ...], frozenset[int]], Tree] = {}
+
+    def changed(self) -> None:
+        """The map bytes changed: cached trees and the compiled map are stale."""
+        self._loaded = False
+        self._trees.clear()
+
+    def search(
+        self,
+        sources: Sequence[int],
+        goals: Set[int] = frozenset(),
+        max_goals: int = 0,
+        avoid: Set[int] = frozenset(),
+        excluded: Set[int] = frozenset(),
+        max_dist: int = -1,
+        slack: int = -1,
+    ) -> SearchResult:
+        """:func:`search` with these arguments on the current map (see the class docstring)."""
+        key = (tuple(sources), frozenset(avoid))
+        tree = self._trees.get(key)
+        if tree is None:
+            args = (goals, max_goals, avoid, excluded, max_dist, slack)
+            result = search(
+                self.graph, self.cells, self.free_value, sources, *args, budget=self.budget
+            )
+            if result is not None:
+                return result
+            tree = self._tree(key)
+        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
+        found = nearest_goals(tree, self._grid.faces, wanted, max_goals, max_dist, slack)
+        return SearchResult(found, tree, -1)
+
+    def _tree(self, key: tuple[tuple[int, ...], frozenset[int]]) -> Tree:
+        if self._grid is None:
+            self._grid = CompiledGrid(self.graph.shape)
+        if not self._loaded:
+            state = np.frombuffer(self.cells, dtype=np.uint8).reshape(self.graph.shape)
+            self._grid.load(state == self.free_value)
+            self._loaded = True
+        tree = self._grid.tree(key[0], key[1])
+        self._trees[key] = tree
+        return tree

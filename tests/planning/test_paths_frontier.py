@@ -28,7 +28,7 @@ def test_distance_field_matches_search_tree_and_paths_are_admissible():
     graph = grid_graph(blocked.shape)
     ok = bytearray((~blocked).astype(np.uint8).tobytes())
     tree = search(graph, ok, 1, [graph.index((1, 1))])
-    far = max(tree.dist, key=tree.dist.get)
+    far = max(tree.parent, key=lambda i: len(tree.path_to(i)))
     path = tree.path_to(far)
     assert len(path) == d.reshape(-1)[far] == d.max()
     prev = (1, 1)

@@ -7,11 +7,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from swarmctl.planning.belief import FREE
 from swarmctl.planning.frontier_planner import FrontierPlanner
 from swarmctl.planning.navigation import Goal
 from swarmctl.planning.params import require
-from swarmctl.planning.paths import search
 from swarmctl.planning.view import PlannerView
 
 
@@ -48,9 +46,7 @@ class MinPos(FrontierPlanner):
                 continue
             start = belief.graph.index(view.positions[other])
             reach = max(mine.values()) - 1  # only strictly closer UAVs count
-            tree = search(
-                belief.graph, belief.cells, FREE, [start], wanted, len(wanted), max_dist=reach
-            )
+            tree = belief.paths.search([start], wanted, len(wanted), max_dist=reach)
             for f, d, _ in tree.goals:
                 if d < mine[f]:
                     rank[f] += 1
