@@ -12,7 +12,8 @@ from typing import Any, Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_mock.signing import split_frames, timestamp_now
+from sitl_mock.signing import split_frames
+from swarmctl.fleet.signing import signing_timestamp
 
 Address = tuple[str, int]
 
@@ -34,12 +35,12 @@ class Packer:
         if key is not None:
             self.mav.signing.secret_key = key
             self.mav.signing.sign_outgoing = True
-            self.mav.signing.timestamp = timestamp_now()
+            self.mav.signing.timestamp = signing_timestamp()
 
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
         mav = self.mav
         if self._signed:  # keep the signing clock on wall time: late joiners accept our stream
-            mav.signing.timestamp = max(mav.signing.timestamp, timestamp_now())
+            mav.signing.timestamp = max(mav.signing.timestamp, signing_timestamp())
         buf = msg.pack(mav)
         mav.seq = (mav.seq + 1) & 0xFF
         return buf

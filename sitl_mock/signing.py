@@ -1,4 +1,7 @@
-"""MAVLink 2 signing for the vehicles: key files, frame splitting, and the incoming guard.
+"""MAVLink 2 signing for the vehicles: frame splitting and the incoming guard.
+
+Key files are read by ``swarmctl.fleet.signing.load_key`` and the signing clock is its
+``signing_timestamp``: the mock and the controller accept the same key files.
 
 The guard checks each frame before it is decoded: MAVLink 1 frames, unsigned frames, frames
 whose signature does not match the key and frames whose timestamp is not newer than the last
@@ -10,13 +13,9 @@ from __future__ import annotations
 
 import hashlib
 import struct
-import time
-from pathlib import Path
 
-from swarmctl.errors import UserError
+from swarmctl.fleet.signing import signing_timestamp
 
-KEY_BYTES = 32
-_EPOCH_2015 = 1420070400
 _V1, _V2 = 0xFE, 0xFD
 _SIGNED = 0x01
 _SIG_LEN = 13
@@ -25,31 +24,6 @@ _NEW_STREAM_WINDOW = 6000 * 1000
 _TS = struct.Struct("<IH")
 
 MAVLINK1, UNSIGNED, BAD_SIGNATURE, REPLAY = "mavlink1", "unsigned", "bad_signature", "replay"
-
-
-def load_key(path: str | Path) -> bytes:
-    """Read a signing key: a file of exactly 32 raw bytes, or 64 hex digits as text."""
-    p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise UserError(f"{p}: cannot read signing key ({exc.strerror})") from None
-    text = data.strip()
-    if len(text) == 2 * KEY_BYTES:
-        try:
-            return bytes.fromhex(text.decode("ascii"))
-        except (UnicodeDecodeError, ValueError):
-            pass
-    if len(data) == KEY_BYTES:
-        return data
-    raise UserError(
-        f"{p}: signing key must be 32 raw bytes or 64 hex digits, got {len(data)} bytes"
-    )
-
-
-def timestamp_now() -> int:
-    """The signing clock: 10 µs units since 2015-01-01 UTC (wall time, as the spec says)."""
-    return int((time.time() - _EPOCH_2015) * 100_000)
 
 
 def split_frames(data: bytes) -> list[bytes]:
@@ -97,7 +71,7 @@ class SigningGuard:
         key = (link_id, frame[5], frame[6])
         last = self._streams.get(key)
         if last is None:
-            if stamp + _NEW_STREAM_WINDOW < timestamp_now():
+            if stamp + _NEW_STREAM_WINDOW < signing_timestamp():
                 return REPLAY
         elif stamp <= last:
             return REPLAY

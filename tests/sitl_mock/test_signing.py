@@ -12,8 +12,10 @@ import pytest
 from pymavlink.dialects.v10 import ardupilotmega as M1
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from sitl_mock.signing import load_key, split_frames, timestamp_now
+from sitl_mock.cli import build_parser, config_from_args
+from sitl_mock.signing import split_frames
 from swarmctl.errors import UserError
+from swarmctl.fleet.signing import load_key, signing_timestamp
 from tests.sitl_mock.clients import Pymav, fleet, until
 
 KEY = bytes(range(32))
@@ -53,7 +55,7 @@ async def test_signed_commands_work_and_every_kind_of_forgery_is_refused(tmp_pat
 
             good = M.MAVLink(None, 255, 191)
             good.signing.secret_key, good.signing.sign_outgoing = KEY, True
-            good.signing.timestamp = timestamp_now()
+            good.signing.timestamp = signing_timestamp()
             packet = _arm_packet(good)
             raw.sendto(packet, addr)
             await until(lambda: v.armed, 3, "signed arm accepted")
@@ -83,13 +85,16 @@ async def test_everything_the_vehicle_sends_is_signed() -> None:
         assert all(f[0] == 0xFD and f[2] & 1 for f in frames)
 
 
-def test_key_file_is_32_raw_bytes_or_64_hex_digits(tmp_path: Path) -> None:
+def test_mock_takes_the_key_files_the_controller_takes(tmp_path: Path) -> None:
+    """The mock's --signing-key-file goes through the controller's loader: same formats."""
     raw = tmp_path / "k.bin"
     raw.write_bytes(KEY)
     hexfile = tmp_path / "k.hex"
     hexfile.write_text(KEY.hex() + "\n")
-    assert load_key(raw) == load_key(hexfile) == KEY
+    for path in (raw, hexfile):
+        args = build_parser().parse_args(["--signing-key-file", str(path)])
+        assert config_from_args(args).signing_key == load_key(path) == KEY
     bad = tmp_path / "bad.key"
     bad.write_text("short")
     with pytest.raises(UserError, match="bad.key: signing key must be 32 raw bytes"):
-        load_key(bad)
+        config_from_args(build_parser().parse_args(["--signing-key-file", str(bad)]))
