@@ -1,45 +1,39 @@
 """The debrief of a recorded flight: timeline, per-UAV figures and mission totals.
 
-Input is a flight folder written by ``swarmctl fly`` (``flight.tlog``, ``events.jsonl``,
-``report.json``) or a lone ``.tlog``. Everything the vehicles did comes from the tlog (positions,
+Built from a ``flightlog.Flight``. Everything the vehicles did comes from the tlog (positions,
 modes, arming, STATUSTEXT, battery, range scans); what the controller decided comes from the
-events. With events the debrief is tied to the mission grid (the ``mission_start`` event's starts
-and cell size); without, it still gives per-vehicle trajectories in local metres and a timeline
-of modes, arming and STATUSTEXT. Truncated records are read up to the last whole record and the
-debrief says where reading stopped.
-
-Times in the debrief are mission seconds: tlog stamps are mapped onto the events' mission clock
-(``fit_clock``), so packets before the mission clock started (preflight) get negative times;
-without events they are seconds since the first packet.
+events. With events the debrief is tied to the mission grid (``flightlog.grid_tie``); without,
+it still gives per-vehicle trajectories in local metres and a timeline of modes, arming and
+STATUSTEXT. Times are mission seconds (``flightlog.fit_clock``). ``debrief_render`` turns a
+``Debrief`` into Markdown or JSON.
 """
 
 from __future__ import annotations
 
-import json
-import math
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.errors import UserError
+from swarmctl.flightlog import (
+    Clock,
+    Flight,
+    FlightFiles,
+    GridTie,
+    Packet,
+    fit_clock,
+    grid_tie,
+    is_autopilot_heartbeat,
+    is_num,
+    vehicle_systems,
+)
 from swarmctl.grid import Cell, ned_to_cell
 from swarmctl.planning.frontier import BLOCKED, FREE, UNKNOWN, frontier_mask
-from swarmctl.records import EventScan, TlogRecord, TlogScan, read_events, read_tlog
 from swarmctl.sensor import Scan, SensorModel, observed_cells
 
-TLOG_NAME = "flight.tlog"
-EVENTS_NAME = "events.jsonl"
-REPORT_NAME = "report.json"
-
-#: components whose HEARTBEAT is not an autopilot (perception companions, GCSs)
-_NOT_AUTOPILOT = mavlink.MAV_AUTOPILOT_INVALID
-_GCS_TYPE = mavlink.MAV_TYPE_GCS
 _ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-_PERCEPTION_COMPONENT = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 #: a heartbeat silence this long (tlog seconds) is shown as a gap when there are no events
 HEARTBEAT_GAP_S = 3.0
 _CHARGE_STATES = {
@@ -49,247 +43,6 @@ _CHARGE_STATES = {
     mavlink.MAV_BATTERY_CHARGE_STATE_FAILED: "failed",
     mavlink.MAV_BATTERY_CHARGE_STATE_UNHEALTHY: "unhealthy",
 }
-
-
-# --------------------------------------------------------------------------- loading
-
-
-@dataclass(frozen=True)
-class FlightFiles:
-    """The record files of one flight; any of them may be absent, not all."""
-
-    folder: Path
-    tlog: Path | None
-    events: Path | None
-    report: Path | None
-
-
-@dataclass(frozen=True)
-class Packet:
-    """One decoded tlog packet. ``msg`` is None when the bytes did not decode (bad CRC)."""
-
-    t_unix_s: float
-    raw: bytes
-    sysid: int
-    compid: int
-    msg: Any
-
-
-@dataclass
-class Flight:
-    """A flight's records as read from disk, with what was cut off."""
-
-    files: FlightFiles
-    packets: list[Packet]
-    undecodable: int
-    events: list[dict[str, Any]]
-    report: dict[str, Any] | None
-    notes: list[str] = field(default_factory=list)
-
-
-def locate(path: str | Path) -> FlightFiles:
-    """Find a flight's records from a folder or a ``.tlog`` path.
-
-    A ``.tlog`` path takes the ``events.jsonl`` and ``report.json`` beside it when present.
-
-    Raises:
-        UserError: the path does not exist or holds no flight records.
-    """
-    p = Path(path)
-    if not p.exists():
-        raise UserError(f"{p}: no such file or directory")
-    if p.is_dir():
-        folder = p
-        tlog: Path | None = p / TLOG_NAME
-        if not tlog.is_file():
-            others = sorted(p.glob("*.tlog"))
-            tlog = others[0] if len(others) == 1 else None
-    else:
-        folder, tlog = p.parent, p
-    events = folder / EVENTS_NAME
-    report = folder / REPORT_NAME
-    files = FlightFiles(
-        folder,
-        tlog,
-        events if events.is_file() else None,
-        report if report.is_file() else None,
-    )
-    if files.tlog is None and files.events is None:
-        raise UserError(f"{p}: no flight records here (expected {TLOG_NAME} or {EVENTS_NAME})")
-    return files
-
-
-def decode_records(records: list[TlogRecord]) -> tuple[list[Packet], int]:
-    """Decode raw tlog packets (MAVLink 1 and 2, ArduPilot dialect, which includes common)."""
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
-    packets: list[Packet] = []
-    bad = 0
-    for rec in records:
-        raw = rec.packet
-        v2 = raw[0] == 0xFD
-        sysid, compid = (raw[5], raw[6]) if v2 else (raw[3], raw[4])
-        try:
-            msg = parser.decode(bytearray(raw))
-        except Exception:  # pymavlink raises bare MAVError and struct errors on bad bytes
-            msg = None
-            bad += 1
-        packets.append(Packet(rec.t_unix_s, raw, sysid, compid, msg))
-    return packets, bad
-
-
-def load_flight(path: str | Path) -> Flight:
-    """Read a flight's records, tolerating truncated tails (noted in ``Flight.notes``).
-
-    Raises:
-        UserError: missing path, no records, a file that is not a tlog or events log.
-    """
-    files = locate(path)
-    notes: list[str] = []
-    packets: list[Packet] = []
-    undecodable = 0
-    if files.tlog is not None:
-        try:
-            scan: TlogScan = read_tlog(files.tlog)
-        except ValueError as exc:
-            raise UserError(f"{files.tlog}: {exc}") from None
-        except OSError as exc:
-            raise UserError(f"{files.tlog}: cannot read ({exc.strerror})") from None
-        if scan.stopped_at is not None:
-            notes.append(
-                f"{files.tlog.name}: stopped at byte {scan.stopped_at} of {scan.size} "
-                f"({scan.reason}); {len(scan.records)} whole packets read"
-            )
-        packets, undecodable = decode_records(scan.records)
-        if undecodable:
-            notes.append(f"{files.tlog.name}: {undecodable} packets did not decode (ignored)")
-    events: list[dict[str, Any]] = []
-    if files.events is not None:
-        try:
-            escan: EventScan = read_events(files.events)
-        except OSError as exc:
-            raise UserError(f"{files.events}: cannot read ({exc.strerror})") from None
-        if escan.stopped_at_line is not None:
-            if not escan.events and escan.stopped_at_line == 1 and not packets:
-                raise UserError(f"{files.events}:1: not an events log ({escan.reason})")
-            notes.append(
-                f"{files.events.name}: stopped at line {escan.stopped_at_line} ({escan.reason}); "
-                f"{len(escan.events)} whole events read"
-            )
-        events = escan.events
-    if not packets and not events:
-        where = files.tlog if files.tlog is not None else files.events
-        raise UserError(f"{where}: empty flight record (no packets, no events)")
-    report = _read_report(files.report, notes)
-    return Flight(files, packets, undecodable, events, report, notes)
-
-
-def _read_report(path: Path | None, notes: list[str]) -> dict[str, Any] | None:
-    """The mission report if present and whole (a flight cut short has none, or a partial one)."""
-    if path is None:
-        return None
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        notes.append(f"{path.name}: unreadable, ignored ({exc})")
-        return None
-    return data if isinstance(data, dict) else None
-
-
-# --------------------------------------------------------------------------- derived data
-
-
-@dataclass(frozen=True)
-class Clock:
-    """Maps tlog Unix stamps to mission seconds: ``t = t0 + (unix - wall0) * scale``."""
-
-    wall0: float
-    t0: float
-    scale: float
-
-    def mission_s(self, unix_s: float) -> float:
-        return self.t0 + (unix_s - self.wall0) * self.scale
-
-
-def fit_clock(events: list[dict[str, Any]], packets: list[Packet]) -> Clock:
-    """The events' mission clock, or seconds since the first packet without events.
-
-    ``fly`` stamps events with vehicle time since the end of preflight, and with 0 before that,
-    so the clock is anchored on the events whose ``t`` has started running: the rate is the
-    ``mission_start`` speedup (simulated time = wall time x speedup; without one, a fit of those
-    events' ``(wall, t)``), the origin the median of their ``wall - t / rate``.
-    """
-    timed = [e for e in events if _is_num(e.get("wall")) and _is_num(e.get("t"))]
-    if not timed:
-        return Clock(packets[0].t_unix_s if packets else 0.0, 0.0, 1.0)
-    start = next((e for e in timed if e["type"] == "mission_start"), timed[0])
-    running = [e for e in timed if e["t"] > start["t"]]
-    walls = np.array([e["wall"] for e in running], dtype=float)
-    ts = np.array([e["t"] for e in running], dtype=float)
-    speedup = start.get("speedup")
-    if _is_num(speedup) and speedup > 0:
-        scale = float(speedup)
-    elif len(running) >= 2 and np.ptp(walls) > 0 and np.ptp(ts) > 0:
-        scale = float(np.polyfit(walls - walls[0], ts, 1)[0])
-    else:
-        scale = 1.0
-    if not running or scale <= 0:
-        return Clock(float(start["wall"]), float(start["t"]), scale if scale > 0 else 1.0)
-    return Clock(float(np.median(walls - ts / scale)), 0.0, scale)
-
-
-def _is_num(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-
-@dataclass(frozen=True)
-class GridTie:
-    """How vehicle-local NED frames sit on the mission grid (from ``mission_start``)."""
-
-    rows: int
-    cols: int
-    cell_size_m: float
-    starts: dict[str, Cell]
-
-
-def grid_tie(events: list[dict[str, Any]]) -> GridTie | None:
-    start = next((e for e in events if e["type"] == "mission_start"), None)
-    if start is None:
-        return None
-    try:
-        starts = {str(k): (int(v[0]), int(v[1])) for k, v in start["starts"].items()}
-        return GridTie(int(start["rows"]), int(start["cols"]), float(start["cell_size_m"]), starts)
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError):
-        return None
-
-
-def vehicle_systems(flight: Flight) -> dict[int, str]:
-    """Vehicle system ids and their UAV names, in fleet order.
-
-    From ``vehicle`` events when present; otherwise every system that sent an autopilot
-    HEARTBEAT (not a GCS, not autopilot-invalid), named ``sys<N>``.
-    """
-    named = {}
-    for e in flight.events:
-        if e["type"] == "vehicle" and _is_num(e.get("sysid")):
-            named[int(e["sysid"])] = str(e.get("uav", f"sys{int(e['sysid'])}"))
-    if named:
-        return named
-    found: dict[int, str] = {}
-    for p in flight.packets:
-        if _is_autopilot_heartbeat(p) and p.sysid not in found:
-            found[p.sysid] = f"sys{p.sysid}"
-    return dict(sorted(found.items()))
-
-
-def _is_autopilot_heartbeat(p: Packet) -> bool:
-    m = p.msg
-    return (
-        m is not None
-        and m.get_type() == "HEARTBEAT"
-        and m.autopilot != _NOT_AUTOPILOT
-        and m.type != _GCS_TYPE
-    )
 
 
 @dataclass
@@ -447,7 +200,7 @@ def _tlog_timeline(
             continue
         uav, m, t = systems[p.sysid], p.msg, clock.mission_s(p.t_unix_s)
         kind = m.get_type()
-        if kind == "HEARTBEAT" and _is_autopilot_heartbeat(p):
+        if kind == "HEARTBEAT" and is_autopilot_heartbeat(p):
             if p.sysid not in mode:
                 out.append(
                     TimelineEntry(
@@ -507,7 +260,7 @@ def _tlog_timeline(
 
 
 def _cell(v: Any) -> Cell | None:
-    if isinstance(v, list | tuple) and len(v) == 2 and all(_is_num(x) for x in v):
+    if isinstance(v, list | tuple) and len(v) == 2 and all(is_num(x) for x in v):
         return (int(v[0]), int(v[1]))
     return None
 
@@ -543,10 +296,10 @@ def _event_timeline(events: list[dict[str, Any]], clock: Clock) -> list[Timeline
     out = []
     for e in events:
         text = _event_text(e)
-        if text is not None and _is_num(e.get("t")):
+        if text is not None and is_num(e.get("t")):
             uav = e.get("uav")
             t = float(e["t"])
-            if t == 0.0 and _is_num(e.get("wall")):
+            if t == 0.0 and is_num(e.get("wall")):
                 t = min(0.0, clock.mission_s(float(e["wall"])))
             out.append(
                 TimelineEntry(
@@ -688,7 +441,7 @@ def _armed_time(packets: list[Packet], sysid: int, clock: Clock) -> float:
     total, since = 0.0, None
     last_t = None
     for p in packets:
-        if p.sysid != sysid or not _is_autopilot_heartbeat(p):
+        if p.sysid != sysid or not is_autopilot_heartbeat(p):
             continue
         t = clock.mission_s(p.t_unix_s)
         last_t = t
@@ -729,7 +482,7 @@ def _uav_summaries(
         if (
             systems.get(p.sysid)
             and systems[p.sysid] not in autopilots
-            and _is_autopilot_heartbeat(p)
+            and is_autopilot_heartbeat(p)
         ):
             autopilots[systems[p.sysid]] = _autopilot_name(p.msg.autopilot)
     victims: dict[str, int] = {}
@@ -803,111 +556,3 @@ def _totals(
         totals["explored_free_cells"] = int((exploration.known == 0).sum())
         totals["frontier_cells"] = len(exploration.frontier)
     return totals
-
-
-# --------------------------------------------------------------------------- output
-
-
-def _fmt_t(t: float) -> str:
-    sign = "-" if t < 0 else ""
-    t = abs(t)
-    return f"{sign}{int(t // 60):02d}:{t % 60:05.2f}"
-
-
-def _na(v: Any, fmt: str = "{}") -> str:
-    return "—" if v is None else fmt.format(v)
-
-
-def to_markdown(d: Debrief) -> str:
-    """The debrief as Markdown (also what ``replay`` prints)."""
-    lines = [f"# Debrief: {d.files.folder.name}", ""]
-    if d.mission:
-        m = d.mission
-        lines += [
-            f"Mission `{m.get('mission')}`, planner `{m.get('algorithm')}`, seed "
-            f"{m.get('seed')}, grid {m.get('rows')}×{m.get('cols')} cells of "
-            f"{m.get('cell_size_m')} m, speedup {m.get('speedup')}.",
-            "",
-        ]
-    else:
-        lines += [
-            "No events: times are seconds since the first packet; positions are each "
-            "vehicle's local NED metres.",
-            "",
-        ]
-    if d.notes:
-        lines += ["## Records", ""] + [f"- {n}" for n in d.notes] + [""]
-    lines += ["## Timeline", "", "| time | UAV | event |", "| --- | --- | --- |"]
-    lines += [f"| {_fmt_t(e.t_s)} | {e.uav or ''} | {e.text} |" for e in d.timeline]
-    lines += [
-        "",
-        "## Per UAV",
-        "",
-        "| UAV | sysid | autopilot | distance (m) | flight time (s) | cells discovered "
-        "| victims | battery used (%) | final cell (or local NED, m) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for u in d.uavs:
-        final = (
-            list(u.final_cell)
-            if u.final_cell
-            else (_na(u.final_ned_m and tuple(round(x, 1) for x in u.final_ned_m)))
-        )
-        lines.append(
-            f"| {u.uav} | {u.sysid} | {_na(u.autopilot)} | {u.distance_m:.1f} | "
-            f"{u.flight_time_s:.1f} | {_na(u.cells_discovered)} | {u.victims_found} | "
-            f"{_na(u.battery_used_pct, '{:.0f}')} | {final} |"
-        )
-    lines += ["", "## Totals", ""]
-    lines += [f"- {k.replace('_', ' ')}: {_na(v)}" for k, v in d.totals.items()]
-    return "\n".join(lines) + "\n"
-
-
-def to_json(d: Debrief) -> dict[str, Any]:
-    """The debrief as plain JSON data (schema in docs/replay.md)."""
-    return {
-        "schema": "swarmctl.debrief/1",
-        "folder": str(d.files.folder),
-        "records": {
-            "tlog": d.files.tlog.name if d.files.tlog else None,
-            "events": d.files.events.name if d.files.events else None,
-            "report": d.files.report.name if d.files.report else None,
-            "notes": d.notes,
-        },
-        "mission": None
-        if d.mission is None
-        else {
-            k: d.mission.get(k)
-            for k in (
-                "mission",
-                "algorithm",
-                "seed",
-                "agents",
-                "victims_total",
-                "rows",
-                "cols",
-                "cell_size_m",
-                "speedup",
-            )
-        },
-        "timeline": [
-            {
-                "t": round(e.t_s, 3),
-                "kind": e.kind,
-                "uav": e.uav,
-                "cell": list(e.cell) if e.cell else None,
-                "text": e.text,
-            }
-            for e in d.timeline
-        ],
-        "uavs": [_uav_json(u) for u in d.uavs],
-        "totals": d.totals,
-        "victims": [list(c) for c in d.exploration.victims] if d.exploration else [],
-    }
-
-
-def _uav_json(u: UavSummary) -> dict[str, Any]:
-    out = asdict(u)
-    for key in ("final_cell", "report_final_cell", "final_ned_m"):
-        out[key] = list(out[key]) if out[key] is not None else None
-    return out

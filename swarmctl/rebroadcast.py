@@ -3,7 +3,7 @@
 Like pymavlink's ``mavplayback.py``: the raw packets go out unchanged (same bytes, sequence
 numbers and signatures) with the recorded spacing divided by ``rate``, so QGroundControl or
 MAVProxy listening on the port sees the vehicles fly again. Only packets from vehicle systems
-are sent (``debrief.vehicle_systems``), not the controller's own setpoints and commands. The run
+are sent (``flightlog.vehicle_systems``), not the controller's own setpoints and commands. The run
 is bounded by the log: it ends after the last packet, ``(last - first) / rate`` seconds on.
 """
 
@@ -14,8 +14,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from swarmctl.debrief import Flight, Packet, vehicle_systems
 from swarmctl.errors import UserError
+from swarmctl.flightlog import Flight, Packet, vehicle_systems
 
 #: sleeps shorter than this are skipped (packets this close go out back to back)
 _MIN_SLEEP_S = 0.001

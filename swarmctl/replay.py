@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from swarmctl import debrief, figures, rebroadcast
+from swarmctl import debrief, debrief_render, figures, flightlog, rebroadcast
 from swarmctl.errors import UserError
 
 DEBRIEF_NAME = "debrief.md"
@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    flight = debrief.load_flight(args.flight)
+    flight = flightlog.load_flight(args.flight)
     for note in flight.notes:
         print(f"swarmctl replay: warning: {note}", file=sys.stderr)
     if args.to is not None:
@@ -66,11 +66,11 @@ def run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else flight.files.folder
     written = _write(d, out, figures_too=not args.no_figures, animate=args.animate)
     if args.json:
-        doc = debrief.to_json(d)
+        doc = debrief_render.to_json(d)
         doc["written"] = [str(p) for p in written]
         print(json.dumps(doc, indent=2))
     else:
-        print(debrief.to_markdown(d), end="")
+        print(debrief_render.to_markdown(d), end="")
         print("\nwrote " + ", ".join(str(p) for p in written))
     return 0
 
@@ -79,7 +79,7 @@ def _write(d: debrief.Debrief, out: Path, figures_too: bool, animate: bool) -> l
     try:
         out.mkdir(parents=True, exist_ok=True)
         path = out / DEBRIEF_NAME
-        path.write_text(debrief.to_markdown(d), encoding="utf-8")
+        path.write_text(debrief_render.to_markdown(d), encoding="utf-8")
         written = [path]
         if figures_too:
             written.append(figures.map_png(d, out / MAP_NAME))
@@ -93,7 +93,7 @@ def _write(d: debrief.Debrief, out: Path, figures_too: bool, animate: bool) -> l
     return written
 
 
-def _rebroadcast(flight: debrief.Flight, to: str, rate: float) -> int:
+def _rebroadcast(flight: flightlog.Flight, to: str, rate: float) -> int:
     endpoint = rebroadcast.parse_endpoint(to)
     if not rate > 0:
         raise UserError(f"--rate: must be positive, got {rate}")

@@ -8,13 +8,13 @@ import shutil
 import numpy as np
 import pytest
 
-from swarmctl import debrief
+from swarmctl import debrief, flightlog
 from tests.replay.flightgen import CELL_SIZE_M, PATHS, SPEEDUP, VICTIMS, build_flight
 
 
 @pytest.fixture(scope="module")
 def brief(shared_flight):
-    return debrief.build_debrief(debrief.load_flight(shared_flight.folder))
+    return debrief.build_debrief(flightlog.load_flight(shared_flight.folder))
 
 
 def _texts(d, uav=None):
@@ -195,10 +195,10 @@ def test_mission_clock_starts_when_event_times_start_running():
         {"type": "arrived", "t": 6.0, "wall": 105.0},
         {"type": "mission_end", "t": 20.0, "wall": 112.0},
     ]
-    clock = debrief.fit_clock(events, [])
+    clock = flightlog.fit_clock(events, [])
     assert clock.mission_s(104.0) == pytest.approx(4.0)
     assert clock.mission_s(101.0) == pytest.approx(-2.0)  # preflight: before the clock ran
-    fitted = debrief.fit_clock([{**events[0], "speedup": None}, *events[1:]], [])
+    fitted = flightlog.fit_clock([{**events[0], "speedup": None}, *events[1:]], [])
     assert fitted.scale == pytest.approx(2.0) and fitted.mission_s(104.0) == pytest.approx(4.0)
 
 
@@ -213,7 +213,7 @@ def test_heartbeat_gap_shows_in_a_tlog_without_events(tmp_path, shared_flight):
             dropped = 4.0 <= r.t_unix_s - t0 < 9.0 and r.packet[5] == 1  # v2 header sysid
             if not dropped:
                 w.write(r.packet, r.t_unix_s)
-    d = debrief.build_debrief(debrief.load_flight(tmp_path / "gap.tlog"))
+    d = debrief.build_debrief(flightlog.load_flight(tmp_path / "gap.tlog"))
     gaps = [e for e in d.timeline if e.kind == "heartbeat_gap"]
     assert [g.uav for g in gaps] == ["sys1"]
     assert gaps[0].text == "no heartbeat for 5.5 s"

@@ -7,7 +7,7 @@ import pytest
 from matplotlib import image as mpimg
 from PIL import Image
 
-from swarmctl import debrief, figures
+from swarmctl import debrief, figures, flightlog
 from tests.replay.flightgen import build_flight
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -15,7 +15,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 @pytest.fixture(scope="module")
 def brief(shared_flight):
-    return debrief.build_debrief(debrief.load_flight(shared_flight.folder))
+    return debrief.build_debrief(flightlog.load_flight(shared_flight.folder))
 
 
 def _assert_real_png(path, min_kb: int = 8):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl import cli, debrief
+from swarmctl import cli, flightlog
 from swarmctl.records import read_tlog
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"
@@ -58,7 +58,7 @@ def test_replay_of_a_flown_mission_agrees_with_its_report(flown, tmp_path, capsy
 @pytest.mark.slow
 def test_mavlogdump_reads_a_flown_tlog_whole(flown):
     tlog = flown / "flight.tlog"
-    ours = debrief.decode_records(read_tlog(tlog).records)[0]
+    ours = flightlog.decode_records(read_tlog(tlog).records)[0]
     expected = Counter(p.msg.get_type() for p in ours if p.msg is not None)
     script = Path(sys.executable).parent / "mavlogdump.py"
     proc = subprocess.run(

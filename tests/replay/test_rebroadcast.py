@@ -8,7 +8,7 @@ import time
 
 from pymavlink import mavutil
 
-from swarmctl import debrief, rebroadcast
+from swarmctl import flightlog, rebroadcast
 
 #: 12.5 s of log in 1.25 s: slow enough that a busy machine's listener thread keeps up
 RATE = 10.0
@@ -42,7 +42,7 @@ async def test_listener_receives_vehicle_packets_in_order(shared_flight):
     port = _free_udp_port()
     conn = _listener(port)
     try:
-        flight = debrief.load_flight(shared_flight.folder)
+        flight = flightlog.load_flight(shared_flight.folder)
         packets = rebroadcast.vehicle_packets(flight)
         expected = shared_flight.vehicle_packets
         assert len(packets) == len(expected)

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from swarmctl import debrief
+from swarmctl import flightlog
 
 
 def _mavlogdump() -> Path:
@@ -36,7 +36,7 @@ def test_mavutil_log_reader_reads_every_packet_with_our_stamps(shared_flight):
             stamps.append(msg._timestamp)
     assert counts == shared_flight.counts
     assert stamps == sorted(stamps)
-    ours = [p.t_unix_s for p in debrief.load_flight(shared_flight.folder).packets]
+    ours = [p.t_unix_s for p in flightlog.load_flight(shared_flight.folder).packets]
     assert stamps == pytest.approx(ours, abs=1e-6)
 
 
