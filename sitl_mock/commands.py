@@ -1,0 +1,309 @@
+"""What a mock vehicle does with each incoming message: the signing check, the target filter,
+message handlers and the COMMAND_LONG/COMMAND_INT commands, each answered with a COMMAND_ACK.
+
+Handlers change the ``Vehicle`` state; mode switches go through ``Vehicle._enter`` and the
+mission protocol through ``MissionProtocol``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from pymavlink.dialects.v20 import ardupilotmega as M
+
+from sitl_mock import mission_exec
+from sitl_mock.flavours import OFFBOARD
+from sitl_mock.motion import IN_AIR_M
+from sitl_mock.setpoints import from_local_ned
+from sitl_mock.telemetry import DEFAULT_RATES_HZ
+
+if TYPE_CHECKING:
+    from sitl_mock.vehicle import Vehicle
+
+ACCEPTED = M.MAV_RESULT_ACCEPTED
+DENIED = M.MAV_RESULT_DENIED
+FAILED = M.MAV_RESULT_FAILED
+UNSUPPORTED = M.MAV_RESULT_UNSUPPORTED
+TEMP_REJECTED = M.MAV_RESULT_TEMPORARILY_REJECTED
+AUTOPILOT_COMPONENT = 1
+_REFUSAL_NOTE_S = 0.5
+_FORCE_MAGIC = 21196
+
+
+def receive(v: Vehicle, frame: bytes, msg: Any) -> None:
+    """Check, decode and dispatch one incoming frame (``msg`` when the link decoded it)."""
+    if v._guard is not None:
+        reason = v._guard.check(frame)
+        if reason is not None:
+            _refuse(v, reason, frame)
+            return
+    if msg is None:
+        try:
+            msg = v._parser.decode(bytearray(frame))
+        except M.MAVError:
+            return
+    tsys = getattr(msg, "target_system", None)
+    if tsys is not None and tsys not in (0, v.sysid):
+        return
+    tcomp = getattr(msg, "target_component", None)
+    if tcomp is not None and tcomp not in (0, AUTOPILOT_COMPONENT):
+        return
+    handler = HANDLERS.get(msg.get_type())
+    if handler is not None:
+        v.handled += 1
+        try:
+            handler(v, msg, (msg.get_srcSystem(), msg.get_srcComponent()), v.env.clock())
+        except (ValueError, OverflowError, TypeError) as exc:  # a malformed field
+            v._log("bad_message", type=msg.get_type(), error=str(exc))
+
+
+def _refuse(v: Vehicle, reason: str, frame: bytes) -> None:
+    v.refusals[reason] += 1
+    v._log("signing_refused", reason=reason, count=v.refusals[reason], bytes=len(frame))
+    now = v.env.clock()
+    if now - v._last_refusal_note >= _REFUSAL_NOTE_S:
+        v._last_refusal_note = now
+        total = sum(v.refusals.values())
+        v.statustext(M.MAV_SEVERITY_WARNING, f"signing: refused {reason} (total {total})")
+
+
+def _ack(v: Vehicle, command: int, result: int, src: tuple[int, int]) -> None:
+    v.send(M.MAVLink_command_ack_message(command, result, 0, 0, src[0], src[1]))
+
+
+def _on_ping(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    if msg.target_system == 0:
+        v.send(M.MAVLink_ping_message(msg.time_usec, msg.seq, src[0], src[1]))
+
+
+def _on_setpoint(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    target = from_local_ned(msg, (v.n, v.e, v.d), v.yaw_rad)
+    if target is None:
+        return
+    v._sp = target
+    v._sp_t = t_s
+    v._velocity_zeroed = False
+    if v.mode.behaviour == OFFBOARD and not v.out:
+        v._taking_off = False
+        v._target = target
+
+
+def _on_set_mode(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    _ack(v, M.MAVLINK_MSG_ID_SET_MODE, v._mode_request(msg.custom_mode, t_s), src)
+
+
+def _on_command(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    p = [msg.param1, msg.param2, msg.param3, msg.param4]
+    if msg.get_type() == "COMMAND_INT":
+        p += [msg.x, msg.y, msg.z]
+    else:
+        p += [msg.param5, msg.param6, msg.param7]
+    handler = COMMANDS.get(msg.command)
+    result = UNSUPPORTED if handler is None else handler(v, p, src, t_s)
+    _ack(v, msg.command, result, src)
+
+
+def _on_mission(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    v.mission.handle(msg, src, t_s)
+
+
+def _on_mission_set_current(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    mission_exec.set_current(v, msg.seq)
+
+
+def _on_param_list(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    for i in range(len(v.params)):
+        _param_value(v, v.params.name_at(i))
+
+
+def _on_param_read(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    name = v.params.name_at(msg.param_index) if msg.param_index >= 0 else _pid(msg)
+    if name is not None and name in v.params:
+        _param_value(v, name)
+
+
+def _on_param_set(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    name = _pid(msg)
+    if name not in v.params:
+        v._log("param_unknown", name=name)
+        return
+    v.params.set(name, v.params.from_wire(name, msg.param_value, msg.param_type))
+    v._refresh_limits()
+    _param_value(v, name)
+
+
+def _param_value(v: Vehicle, name: str) -> None:
+    p = v.params
+    v.send(M.MAVLink_param_value_message(
+        name.encode(), p.wire_value(name), p.param_type(name), len(p), p.index_of(name)
+    ))
+
+
+def _cmd_arm(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    force = _int(p[1]) == _FORCE_MAGIC
+    if p[0] >= 0.5:
+        if v.armed:
+            return ACCEPTED
+        if not v.prearm_ok() and not (force and not v.out):
+            v._note("Arming denied: prearm checks")
+            return v.flavour.arm_denied
+        v.armed = True
+        v._flown = False
+        v._ground_s = 0.0
+        v._enter(v.mode)
+        v.statustext(M.MAV_SEVERITY_INFO, "Armed")
+        v._log("armed")
+        return ACCEPTED
+    if not v.armed:
+        return ACCEPTED
+    if v.in_air and not force:
+        return v.flavour.arm_denied
+    v._disarm("command")
+    return ACCEPTED
+
+
+def _cmd_takeoff(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    f = v.flavour
+    if v.out or not v.armed or v.in_air:
+        return f.arm_denied if f.takeoff_mode else FAILED
+    if f.takeoff_needs_mode is not None and v.mode.name != f.takeoff_needs_mode:
+        return FAILED
+    if f.needs_ekf_alignment and not v.ekf_position_ok():
+        v._note("takeoff refused: EKF has no position")
+        return FAILED
+    alt = p[6]
+    if not math.isfinite(alt) or (not f.takeoff_param7_amsl and alt <= 0):
+        alt = v._role("takeoff_alt")
+    elif f.takeoff_param7_amsl:
+        alt -= v.home_alt_m
+    if alt <= IN_AIR_M:
+        return DENIED
+    if f.takeoff_mode is not None:
+        v._enter(f.mode(f.takeoff_mode))
+    v._begin_takeoff(alt)
+    return ACCEPTED
+
+
+def _cmd_set_mode(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    if not _int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return UNSUPPORTED
+    main = _int(p[1])
+    custom = (main << 16) | (_int(p[2]) << 24) if v.flavour.sub_mode_param else main
+    return v._mode_request(custom, t_s)
+
+
+def _cmd_named_mode(v: Vehicle, name: str, t_s: float) -> int:
+    return v._mode_request(v.flavour.mode(name).custom_mode, t_s)
+
+
+def _cmd_land(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    return _cmd_named_mode(v, v.flavour.land_mode, t_s)
+
+
+def _cmd_rtl(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    return _cmd_named_mode(v, v.flavour.rtl_mode, t_s)
+
+
+def _cmd_mission_start(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    if not v.mission.items or v.out:
+        return DENIED
+    first = _int(p[0])
+    if 0 < first < len(v.mission.items):
+        v.mission_seq = first
+    elif v.mission_state == M.MISSION_STATE_COMPLETE:
+        v.mission_seq = 0
+    v.mission_state = M.MISSION_STATE_NOT_STARTED
+    mode = v.flavour.mode(v.flavour.mission_mode)
+    v._enter(mode)
+    return ACCEPTED
+
+
+def _cmd_message_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    msg_id, interval_us = _int(p[0]), p[1]
+    if msg_id not in v.telemetry.builders:
+        return DENIED
+    if interval_us == 0:
+        hz = DEFAULT_RATES_HZ.get(msg_id, 0.0)
+    else:
+        hz = 0.0 if interval_us < 0 else 1e6 / interval_us
+    v.telemetry.set_rate(msg_id, hz, t_s)
+    return ACCEPTED
+
+
+def _cmd_get_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    msg_id = _int(p[0])
+    iv = v.telemetry.interval_s.get(msg_id)
+    us = -1 if iv is None else int(iv * 1e6)
+    v.send(M.MAVLink_message_interval_message(msg_id, us))
+    return ACCEPTED
+
+
+def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    build = v.telemetry.builders.get(_int(p[0]))
+    msg = None if build is None else build()
+    if msg is None:
+        return DENIED
+    v.send(msg)
+    return ACCEPTED
+
+
+def _cmd_capabilities(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    v.send(v.telemetry.autopilot_version())
+    return ACCEPTED
+
+
+def _cmd_change_speed(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    if p[1] > 0:
+        v.speed_override_mps = p[1]
+        if v._target is not None:
+            v._target.speed_xy_mps = p[1]
+    return ACCEPTED
+
+
+def _cmd_set_current(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    return ACCEPTED if mission_exec.set_current(v, _int(p[0])) else DENIED
+
+
+def _int(x: float) -> int:
+    """A command parameter as an integer; NaN and infinities (unset) are 0."""
+    return int(x) if math.isfinite(x) else 0
+
+
+def _pid(msg: Any) -> str:
+    pid = msg.param_id
+    if isinstance(pid, bytes):
+        pid = pid.decode("ascii", "replace")
+    return pid.rstrip("\x00")
+
+
+HANDLERS: dict[str, Callable[[Vehicle, Any, tuple[int, int], float], None]] = {
+    "PING": _on_ping,
+    "SET_POSITION_TARGET_LOCAL_NED": _on_setpoint,
+    "SET_MODE": _on_set_mode,
+    "COMMAND_LONG": _on_command,
+    "COMMAND_INT": _on_command,
+    "PARAM_REQUEST_LIST": _on_param_list,
+    "PARAM_REQUEST_READ": _on_param_read,
+    "PARAM_SET": _on_param_set,
+    "MISSION_SET_CURRENT": _on_mission_set_current,
+    **{k: _on_mission for k in (
+        "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST",
+        "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_CLEAR_ALL",
+    )},
+}
+COMMANDS: dict[int, Callable[[Vehicle, list[float], tuple[int, int], float], int]] = {
+    M.MAV_CMD_COMPONENT_ARM_DISARM: _cmd_arm,
+    M.MAV_CMD_NAV_TAKEOFF: _cmd_takeoff,
+    M.MAV_CMD_DO_SET_MODE: _cmd_set_mode,
+    M.MAV_CMD_NAV_LAND: _cmd_land,
+    M.MAV_CMD_NAV_RETURN_TO_LAUNCH: _cmd_rtl,
+    M.MAV_CMD_MISSION_START: _cmd_mission_start,
+    M.MAV_CMD_SET_MESSAGE_INTERVAL: _cmd_message_interval,
+    M.MAV_CMD_GET_MESSAGE_INTERVAL: _cmd_get_interval,
+    M.MAV_CMD_REQUEST_MESSAGE: _cmd_request_message,
+    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _cmd_capabilities,
+    M.MAV_CMD_DO_CHANGE_SPEED: _cmd_change_speed,
+    M.MAV_CMD_DO_SET_MISSION_CURRENT: _cmd_set_current,
+}
