@@ -77,7 +77,7 @@ class BeliefMap:
         if changed:
             self.version += 1
             self.frontier.update(changed)
-            self.paths.changed()
+            self.paths.changed(changed)
         return changed
 
     def blacklist_unobservable(self, cell: Cell) -> None:

@@ -14,8 +14,8 @@ sources, so a multi-source search is one single-source BFS.
 
 from __future__ import annotations
 
-import bisect
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -26,30 +26,49 @@ from swarmctl.grid import ACTIONS
 
 #: the four edge directions in ``GridGraph.faces`` order (N, E, S, W) and their opposites
 _FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
-_UNREACHED = np.iinfo(np.int64).max // 8
 _OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int64)
+_UNREACHED = np.iinfo(np.int64).max // 8  # position of a cell no BFS reached
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Per shape, flat ``(N, 8)`` tables of every cell's moves: the target cell (the cell
+    itself where the move leaves the map, with ``inside`` False) and the two side cells of a
+    diagonal (the target again for a straight move); ``faces`` are the ``(N, 4)`` edge
+    neighbours (``N`` where off the map)."""
+
+    target: np.ndarray
+    inside: np.ndarray
+    side_a: np.ndarray
+    side_b: np.ndarray
+    faces: np.ndarray
+    offsets: np.ndarray
 
 
 @lru_cache(maxsize=16)
-def _layout(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per shape: the slot targets of every move ``(rows, cols, 8)``, whether it stays in the
-    map, and the ``(N, 4)`` face neighbours (``N`` where off the map)."""
+def _layout(shape: tuple[int, int]) -> _Layout:
     rows, cols = shape
-    flat = np.arange(rows * cols, dtype=np.int64).reshape(rows, cols)
-    r, c = np.divmod(flat, cols)
-    target = np.empty((rows, cols, 8), dtype=np.int64)
-    inside = np.empty((rows, cols, 8), dtype=bool)
+    n = rows * cols
+    r, c = np.divmod(np.arange(n, dtype=np.int64), cols)
+    target = np.empty((n, 8), dtype=np.int64)
+    inside = np.empty((n, 8), dtype=bool)
+    side_a = np.empty((n, 8), dtype=np.int64)
+    side_b = np.empty((n, 8), dtype=np.int64)
     for k, (dr, dc) in enumerate(ACTIONS[1:]):
-        inside[:, :, k] = (0 <= r + dr) & (r + dr < rows) & (0 <= c + dc) & (c + dc < cols)
-        target[:, :, k] = np.where(inside[:, :, k], flat + dr * cols + dc, flat)
-    faces = np.full((rows * cols, 4), rows * cols, dtype=np.int64)
+        inside[:, k] = (0 <= r + dr) & (r + dr < rows) & (0 <= c + dc) & (c + dc < cols)
+        target[:, k] = np.where(inside[:, k], (r + dr) * cols + c + dc, r * cols + c)
+        diagonal = inside[:, k] & bool(dr and dc)
+        side_a[:, k] = np.where(diagonal, (r + dr) * cols + c, target[:, k])
+        side_b[:, k] = np.where(diagonal, r * cols + c + dc, target[:, k])
+    faces = np.full((n, 4), n, dtype=np.int64)
     for j, (dr, dc) in enumerate(_FACES):
         k = ACTIONS.index((dr, dc)) - 1
-        ok = inside[:, :, k].reshape(-1)
-        faces[ok, j] = target[:, :, k].reshape(-1)[ok]
-    for a in (target, inside, faces):
+        faces[inside[:, k], j] = target[inside[:, k], k]
+    offsets = np.array([dr * cols + dc for dr, dc in ACTIONS[1:]], dtype=np.int32)
+    layout = _Layout(target, inside, side_a, side_b, faces, offsets)
+    for a in (target, inside, side_a, side_b, faces, offsets):
         a.setflags(write=False)
-    return target, inside, faces
+    return layout
 
 
 def allowed_moves(passable: np.ndarray) -> np.ndarray:
@@ -74,30 +93,42 @@ class CompiledGrid:
     def __init__(self, shape: tuple[int, int], source_slots: int = 64) -> None:
         self.shape = (int(shape[0]), int(shape[1]))
         self.size = self.shape[0] * self.shape[1]
-        self._target, self._inside, self.faces = _layout(self.shape)
-        self._self = np.broadcast_to(
-            np.arange(self.size, dtype=np.int64).reshape(*self.shape, 1), self._target.shape
-        )
+        self._layout = _layout(self.shape)
+        self.faces = self._layout.faces
+        self._cells = np.arange(self.size, dtype=np.int32).reshape(self.size, 1)
+        self._slots = np.empty(0, dtype=np.int32)
         self._matrix = self._new_matrix(source_slots)
 
     def _new_matrix(self, source_slots: int) -> csr_matrix:
         n = self.size
-        indptr = np.arange(0, 8 * (n + 1) + 1, 8, dtype=np.int64)
+        indptr = np.arange(0, 8 * (n + 1) + 1, 8, dtype=np.int32)
         indptr[-1] = 8 * n + source_slots
-        indices = np.full(8 * n + source_slots, n, dtype=np.int64)
-        indices[: 8 * n] = self._self.reshape(-1)
-        old = getattr(self, "_matrix", None)
-        if old is not None:
-            indices[: 8 * n] = old.indices[: 8 * n]
-        data = np.ones(indices.size)
-        matrix = csr_matrix((data, indices, indptr), shape=(n + 1, n + 1))
+        indices = np.full(8 * n + source_slots, n, dtype=np.int32)
+        if self._slots.size:
+            indices[: 8 * n] = self._slots[: 8 * n]
+        else:
+            indices[: 8 * n] = np.repeat(self._cells.reshape(-1), 8)
+        matrix = csr_matrix((np.ones(indices.size), indices, indptr), shape=(n + 1, n + 1))
         self._slots = matrix.indices  # the matrix's own array: written in place
         return matrix
 
     def load(self, passable: np.ndarray) -> None:
         """Rewrite every cell's slots for the ``(rows, cols)`` bool map ``passable``."""
-        ok = allowed_moves(passable)
-        self._slots[: 8 * self.size] = np.where(ok, self._target, self._self).reshape(-1)
+        ok = allowed_moves(passable).reshape(self.size, 8)
+        slots = self._slots[: 8 * self.size].reshape(self.size, 8)
+        np.multiply(ok, self._layout.offsets, out=slots)
+        slots += self._cells
+
+    def update(self, passable: np.ndarray, cells: np.ndarray) -> None:
+        """Rewrite the slots that a change of ``cells`` can affect (their moves and their
+        neighbours' moves) for the flat bool map ``passable``."""
+        lay = self._layout
+        near = lay.target[cells]
+        u = np.unique(np.concatenate([cells, near.reshape(-1)]))
+        ok = passable[lay.target[u]] & passable[lay.side_a[u]] & passable[lay.side_b[u]]
+        ok &= lay.inside[u]
+        slots = self._slots[: 8 * self.size].reshape(self.size, 8)
+        slots[u] = np.where(ok, lay.target[u], u[:, None])
 
     def tree(self, sources: Sequence[int], avoid: Iterable[int] = ()) -> Tree:
         """BFS from ``sources`` (in order) that never enters a cell of ``avoid``."""
@@ -108,30 +139,77 @@ class CompiledGrid:
         tail = slots[8 * n :]
         tail[:] = n
         tail[: len(sources)] = sources
-        blocked_slots = self._cut(avoid)
+        undo = self._cut(avoid)
         try:
             order, pred = breadth_first_order(self._matrix, n, True, True)
         finally:
-            for slot, cell in blocked_slots:
+            for slot, cell in undo:
                 slots[slot] = cell
-        return Tree(order[1:].astype(np.int64), pred.astype(np.int64), n)
+        return Tree(order[1:], pred, n)
 
     def _cut(self, avoid: Iterable[int]) -> list[tuple[int, int]]:
         """Turn every move into a cell of ``avoid`` into a self loop; returns what to undo."""
         undo = []
         slots = self._slots
-        cols = self.shape[1]
+        rows, cols = self.shape
         for x in avoid:
             r, c = divmod(int(x), cols)
             for k, (dr, dc) in enumerate(ACTIONS[1:]):
                 ur, uc = r - dr, c - dc
-                if 0 <= ur < self.shape[0] and 0 <= uc < cols:
+                if 0 <= ur < rows and 0 <= uc < cols:
                     u = ur * cols + uc
-                    slot = 8 * u + k
-                    if slots[slot] == x:
-                        undo.append((slot, int(x)))
-                        slots[slot] = u
+                    if slots[8 * u + k] == x:
+                        undo.append((8 * u + k, int(x)))
+                        slots[8 * u + k] = u
         return undo
+
+
+class Tree:
+    """One BFS: cells in visiting order, their parents, and (lazily) the distance layers."""
+
+    __slots__ = ("order", "pred", "pos", "_root", "_next", "_bounds")
+
+    def __init__(self, order: np.ndarray, pred: np.ndarray, root: int) -> None:
+        self.order = order  # reached cells in BFS order, sources first
+        self.pred = pred  # parent of each reached cell; ``root`` (the super-source) for sources
+        self._root = root
+        pos = np.full(root + 1, _UNREACHED, dtype=np.int64)
+        pos[order] = np.arange(order.size)
+        pos[root] = -1
+        # Parents' positions never decrease along a BFS order, so the layer after the one
+        # starting at position x starts at _next[x] = the number of cells whose parent lies
+        # before x.
+        self._next = np.bincount(pos[pred[order]] + 1, minlength=order.size + 1).cumsum()
+        pos[root] = _UNREACHED
+        self.pos = pos  # position of each cell in ``order`` (_UNREACHED if not reached)
+        self._bounds = [0]  # start positions of layers 0, 1, ... (extended on demand)
+
+    def _extend(self, layers: int = -1, position: int = -1) -> None:
+        bounds, n = self._bounds, self.order.size
+        while bounds[-1] < n and (len(bounds) <= layers or bounds[-1] <= position):
+            bounds.append(int(self._next[bounds[-1]]))
+
+    def layer_start(self, layer: int) -> int:
+        """Position in ``order`` of the first cell at distance ``layer`` (size if none)."""
+        self._extend(layers=layer)
+        return self._bounds[layer] if layer < len(self._bounds) else self.order.size
+
+    def distances(self, positions: np.ndarray) -> np.ndarray:
+        """Steps from the nearest source of the cells at ``positions`` of ``order``."""
+        if positions.size:
+            self._extend(position=int(positions.max()))
+        return np.searchsorted(self._bounds, positions, side="right") - 1
+
+    def path_to(self, cell: int) -> list[int]:
+        """Cells from the first step after the source to ``cell`` (empty for a source)."""
+        out: list[int] = []
+        pred, root = self.pred, self._root
+        while cell != root:
+            out.append(cell)
+            cell = int(pred[cell])
+        out.pop()  # the source itself
+        out.reverse()
+        return out
 
 
 def nearest_goals(
@@ -143,66 +221,25 @@ def nearest_goals(
     slack: int = -1,
 ) -> list[tuple[int, int, int]]:
     """What :func:`paths.search` reports for the goal cells ``candidates``: ``(goal, distance,
-    approach cell)`` in the order the BFS offers them (each goal from its first expanded edge
+    approach cell)`` in the order the BFS offers them (each goal by its first expanded edge
     neighbour), with the same ``max_goals``, ``max_dist`` and ``slack`` cut-offs."""
     if candidates.size == 0:
         return []
     key = tree.pos[faces[candidates]] * 4 + _OPPOSITE  # offered at (position of u, face of u)
     best = key.min(axis=1)
     reached = best < _UNREACHED * 4
-    goals = candidates[reached]
-    best = best[reached]
+    goals, best = candidates[reached], best[reached]
     rank = np.argsort(best)
-    goals, best = goals[rank], best[rank]
-    at = best // 4
-    dist = tree.distances(at)
-    limit = max_dist
-    if limit >= 0:
-        keep = int(np.searchsorted(dist, limit, side="right"))
-        goals, at, dist = goals[:keep], at[:keep], dist[:keep]
-    if slack >= 0 and dist.size:
-        keep = int(np.searchsorted(dist, dist[0] + slack, side="right"))
-        goals, at, dist = goals[:keep], at[:keep], dist[:keep]
+    goals, at = goals[rank], best[rank] // 4
+    if max_dist >= 0:
+        keep = int(np.searchsorted(at, tree.layer_start(max_dist + 1)))
+        goals, at = goals[:keep], at[:keep]
+    if slack >= 0 and at.size:
+        first = int(tree.distances(at[:1])[0])
+        keep = int(np.searchsorted(at, tree.layer_start(first + slack + 1)))
+        goals, at = goals[:keep], at[:keep]
     if max_goals > 0:
-        goals, at, dist = goals[:max_goals], at[:max_goals], dist[:max_goals]
+        goals, at = goals[:max_goals], at[:max_goals]
+    dist = tree.distances(at)
     approach = tree.order[at]
     return list(zip(goals.tolist(), dist.tolist(), approach.tolist(), strict=True))
-
-
-class Tree:
-    """One BFS: cells in visiting order, parents, and the distance layers of that order."""
-
-    __slots__ = ("order", "pred", "pos", "bounds", "_size")
-
-    def __init__(self, order: np.ndarray, pred: np.ndarray, size: int) -> None:
-        self._size = size
-        self.order = order  # reached cells, BFS order (sources first)
-        self.pred = pred  # parent of every node; the super-source N for a source
-        pos = np.full(size + 1, _UNREACHED, dtype=np.int64)
-        pos[order] = np.arange(order.size)
-        # parents' positions never decrease along a BFS order, so layer L + 1 starts at the
-        # first cell whose parent lies at or after the start of layer L
-        pos[size] = -1
-        parent_pos = pos[pred[order]].tolist()
-        pos[size] = _UNREACHED
-        self.pos = pos  # position of each cell in ``order`` (_UNREACHED when not reached)
-        bounds = [0]
-        n = len(parent_pos)
-        while bounds[-1] < n:
-            bounds.append(bisect.bisect_left(parent_pos, bounds[-1], lo=bounds[-1]))
-        self.bounds = np.array(bounds, dtype=np.int64)
-
-    def distances(self, positions: np.ndarray) -> np.ndarray:
-        """Steps from the nearest source of the cells at ``positions`` of ``order``."""
-        return np.searchsorted(self.bounds, positions, side="right") - 1
-
-    def path_to(self, cell: int) -> list[int]:
-        """Cells from the first step after the source to ``cell`` (empty for a source)."""
-        out: list[int] = []
-        pred = self.pred
-        while cell != self._size:
-            out.append(cell)
-            cell = int(pred[cell])
-        out.pop()  # the source itself
-        out.reverse()
-        return out

@@ -203,14 +203,17 @@ class PathFinder:
         self.cells = cells
         self.free_value = free_value
         self.budget = budget
-        self._grid: CompiledGrid | None = None
-        self._loaded = False
+        self._grid: CompiledGrid | None = None  # built on the first compiled search
+        self._stale: list[int] | None = None  # cells changed since written (None: rewrite all)
         self._trees: dict[tuple[tuple[int, ...], frozenset[int]], Tree] = {}
 
-    def changed(self) -> None:
-        """The map bytes changed: cached trees and the compiled map are stale."""
-        self._loaded = False
+    def changed(self, cells: Sequence[int]) -> None:
+        """The bytes of ``cells`` changed: cached trees and those cells' moves are stale."""
         self._trees.clear()
+        if self._stale is not None:
+            self._stale.extend(cells)
+            if len(self._stale) > self.graph.size // 16:  # rewriting all is cheaper
+                self._stale = None
 
     def search(
         self,
@@ -240,10 +243,13 @@ class PathFinder:
     def _tree(self, key: tuple[tuple[int, ...], frozenset[int]]) -> Tree:
         if self._grid is None:
             self._grid = CompiledGrid(self.graph.shape)
-        if not self._loaded:
-            state = np.frombuffer(self.cells, dtype=np.uint8).reshape(self.graph.shape)
-            self._grid.load(state == self.free_value)
-            self._loaded = True
-        tree = self._grid.tree(key[0], key[1])
+        grid = self._grid
+        passable = np.frombuffer(self.cells, dtype=np.uint8) == self.free_value
+        if self._stale is None:
+            grid.load(passable.reshape(self.graph.shape))
+        elif self._stale:
+            grid.update(passable, np.array(self._stale, dtype=np.int64))
+        self._stale = []
+        tree = grid.tree(key[0], key[1])
         self._trees[key] = tree
         return tree

@@ -105,7 +105,7 @@ def test_path_finder_sees_map_changes_after_changed():
     finder = PathFinder(graph, cells, FREE, budget=0)
     assert finder.search([0], {4}).goals == [(4, 3, 3)]
     cells[2] = BLOCKED
-    finder.changed()
+    finder.changed([2])
     assert finder.search([0], {4}).goals == []
 
 
@@ -127,3 +127,21 @@ def test_distance_field_equals_reference_bfs_on_random_maps_with_several_sources
             got = distance_field(passable, sources)
             assert got.dtype == np.int32
             assert np.array_equal(got.reshape(-1), expect)
+
+
+def test_compiled_map_follows_small_and_large_changes():
+    """Few changed cells rewrite only their neighbourhood, many rewrite the whole map: both
+    must leave the compiled moves equal to the bytes."""
+    rng = np.random.default_rng(11)
+    shape = (20, 20)
+    graph = grid_graph(shape)
+    cells = _random_map(rng, shape)
+    finder = PathFinder(graph, cells, FREE, budget=0)
+    for step in range(40):
+        n = 60 if step % 10 == 9 else int(rng.integers(1, 6))
+        changed = [int(x) for x in rng.choice(len(cells), n, replace=False)]
+        for i in changed:
+            cells[i] = int(rng.choice([FREE, BLOCKED, UNKNOWN]))
+        finder.changed(changed)
+        for q in _queries(rng, cells, 3):
+            _same(finder.search(**q), search(graph, cells, FREE, **q))

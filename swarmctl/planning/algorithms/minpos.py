@@ -38,14 +38,25 @@ class MinPos(FrontierPlanner):
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief
-        wanted = {g[0] for g in goals}
+        cols = belief.shape[1]
         rank = {g[0]: 0 for g in goals}
         mine = {g[0]: g[1] for g in goals}
+        cells = {g: divmod(g, cols) for g in mine}
         for other in view.order:
             if other == agent:
                 continue
-            start = belief.graph.index(view.positions[other])
-            reach = max(mine.values()) - 1  # only strictly closer UAVs count
+            pos = view.positions[other]
+            # the other UAV's distance to f (to a cell next to f) is at least the Chebyshev
+            # distance minus one: only the frontiers that bound does not rule out are searched
+            wanted = {
+                g
+                for g, (r, c) in cells.items()
+                if max(abs(r - pos[0]), abs(c - pos[1])) - 1 < mine[g]
+            }
+            if not wanted:
+                continue
+            reach = max(mine[g] for g in wanted) - 1  # only strictly closer UAVs count
+            start = belief.graph.index(pos)
             tree = belief.paths.search([start], wanted, len(wanted), max_dist=reach)
             for f, d, _ in tree.goals:
                 if d < mine[f]:
