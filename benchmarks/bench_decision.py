@@ -80,8 +80,14 @@ def main(argv: list[str] | None = None) -> int:
         f"joint steps, {args.decisions} timed decisions (target p99 < {TARGET_P99_MS} ms)"
     )
     print(f"{'algorithm':18s} {'n':>5s} {'median ms':>10s} {'p99 ms':>8s} {'max ms':>8s}  target")
+    status = 0
     for algorithm in ALGORITHMS:
-        ms = _measure(algorithm, world, starts, args.warmup, args.decisions)
+        try:
+            ms = _measure(algorithm, world, starts, args.warmup, args.decisions)
+        except Exception as exc:  # report a planner failure and go on with the others
+            print(f"{algorithm:18s} FAILED: {exc.__class__.__name__}: {exc}")
+            status = 1
+            continue
         if ms.size == 0:
             print(f"{algorithm:18s} mission ended during warm-up")
             continue
@@ -90,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{algorithm:18s} {ms.size:5d} {np.median(ms):10.3f} {p99:8.3f} {ms.max():8.3f}  "
             f"{'met' if p99 < TARGET_P99_MS else 'NOT met'}"
         )
-    return 0
+    return status
 
 
 if __name__ == "__main__":
