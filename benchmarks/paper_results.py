@@ -103,7 +103,7 @@ def ordering_statements(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
-def render(doc: dict[str, Any], date: str) -> str:
+def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
     parts = [
         "# Results: the paper suite",
         "",
@@ -114,7 +114,8 @@ def render(doc: dict[str, Any], date: str) -> str:
         f"python benchmarks/paper_results.py results.json   # {date}",
         "```",
         "",
-        f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics.",
+        (f"Code: commit `{commit}`. " if commit else "")
+        + f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics.",
         "",
         markdown_tables(doc),
         "## Where the paper's ordering holds",
@@ -135,10 +136,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("json", type=Path)
     parser.add_argument("--out", type=Path, default=Path("docs/results.md"))
+    parser.add_argument("--commit", help="the commit the run was made from, for the record")
     args = parser.parse_args(argv)
     doc = json.loads(args.json.read_text())
     date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
-    args.out.write_text(render(doc, date))
+    args.out.write_text(render(doc, date, args.commit))
     print(f"wrote {args.out}")
     return 0
 
