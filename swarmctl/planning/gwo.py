@@ -22,19 +22,24 @@ def a_coefficient(iteration: int, iterations: int) -> float:
     return 2.0 * (1.0 - iteration / max(1, iterations))
 
 
+def coefficients(
+    iterations: int, n: int, d: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """``A`` and ``C`` (Eq. 10-11) of every iteration, ``(iterations, 3, n, d)`` each, from one
+    draw: per iteration ``r1`` then ``r2``, the order a draw per iteration would take."""
+    r = rng.random((iterations, 2, 3, n, d))
+    a = np.array([a_coefficient(it, iterations) for it in range(iterations)])[:, None, None, None]
+    return 2.0 * a * r[:, 0] - a, 2.0 * r[:, 1]
+
+
 def gwo_step(
-    positions: np.ndarray, leaders: np.ndarray, a: float, rng: np.random.Generator
+    positions: np.ndarray, leaders: np.ndarray, big_a: np.ndarray, big_c: np.ndarray
 ) -> np.ndarray:
     """One GWO move (Eq. 9-11) of ``positions`` ``(n, d)`` toward ``leaders`` ``(3, d)``."""
-    n, d = positions.shape
-    r1 = rng.random((3, n, d))
-    r2 = rng.random((3, n, d))
-    big_a = 2.0 * a * r1 - a
-    big_c = 2.0 * r2
     lead = leaders[:, None, :]
-    dist = np.abs(big_c * lead - positions[None, :, :])  # Eq. 9
+    dist = np.abs(big_c * lead - positions)  # Eq. 9
     moved = lead - big_a * dist  # Eq. 10
-    return moved.mean(axis=0)  # Eq. 11
+    return (moved[0] + moved[1] + moved[2]) / 3.0  # Eq. 11
 
 
 @dataclass(frozen=True)
@@ -45,18 +50,30 @@ class GWOResult:
 
 
 def optimize(
-    evaluate: Evaluate, initial: np.ndarray, iterations: int, rng: np.random.Generator
+    evaluate: Evaluate,
+    initial: np.ndarray,
+    iterations: int,
+    rng: np.random.Generator,
+    ceiling: float | None = None,
 ) -> GWOResult:
-    """Run ``iterations`` GWO moves from the wolves ``initial`` ``(n, d)``, maximising."""
+    """Run ``iterations`` GWO moves from the wolves ``initial`` ``(n, d)``, maximising.
+
+    ``ceiling``, when given, is a fitness no point exceeds: once the alpha reaches it, later
+    moves cannot replace it (a wolf only displaces a leader by being strictly better), so the
+    search stops there with the same ``best``. The random draws are the same either way.
+    """
     pos, fit = evaluate(np.asarray(initial, dtype=float))
+    big_a, big_c = coefficients(iterations, pos.shape[0], pos.shape[1], rng)
     pool_pos, pool_fit = pos, fit
     for it in range(iterations):
         order = np.argsort(-pool_fit, kind="stable")[:3]
+        if ceiling is not None and pool_fit[order[0]] >= ceiling:
+            break
+        if order.size < 3:  # fewer than three wolves: the best stands in for the missing ones
+            order = order[[*range(order.size), 0, 0][:3]]
         leaders = pool_pos[order]
-        if leaders.shape[0] < 3:  # fewer than three wolves: repeat the best
-            leaders = np.vstack([leaders, np.repeat(leaders[:1], 3 - leaders.shape[0], axis=0)])
-        pos, fit = evaluate(gwo_step(pos, leaders, a_coefficient(it, iterations), rng))
-        pool_pos = np.vstack([leaders, pos])
+        pos, fit = evaluate(gwo_step(pos, leaders, big_a[it], big_c[it]))
+        pool_pos = np.concatenate([leaders, pos])
         pool_fit = np.concatenate([pool_fit[order], fit])
     order = np.argsort(-pool_fit, kind="stable")[:3]
     return GWOResult(pool_pos[order[0]], float(pool_fit[order[0]]), pool_pos[order])

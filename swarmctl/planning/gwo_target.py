@@ -91,5 +91,5 @@ def choose_gwo(
         return pts[idx], f[idx]
 
     start = rng.choice(len(goals), size=min(p.wolves, len(goals)), replace=False)
-    result = optimize(evaluate, pts[start], p.iterations, rng)
+    result = optimize(evaluate, pts[start], p.iterations, rng, ceiling=float(f.max()))
     return int(np.flatnonzero((pts == result.best).all(axis=1))[0])

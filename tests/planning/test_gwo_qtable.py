@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from swarmctl.errors import UserError
-from swarmctl.planning.gwo import a_coefficient, gwo_step, optimize
+from swarmctl.planning.gwo import a_coefficient, coefficients, gwo_step, optimize
 from swarmctl.planning.qtable import QTable, load_tables, save_tables
 
 
@@ -17,8 +17,51 @@ def test_a_falls_linearly_from_two_to_zero():
 def test_gwo_step_with_a_zero_and_leaders_together_lands_on_them():
     rng = np.random.default_rng(0)
     leaders = np.array([[3.0, 4.0]] * 3)
-    moved = gwo_step(np.zeros((5, 2)), leaders, 0.0, rng)
+    big_c = 2.0 * rng.random((3, 5, 2))
+    moved = gwo_step(np.zeros((5, 2)), leaders, np.zeros((3, 5, 2)), big_c)
     assert np.allclose(moved, leaders[0])
+
+
+def test_coefficients_are_eq10_11_drawn_iteration_by_iteration():
+    big_a, big_c = coefficients(4, 5, 2, np.random.default_rng(3))
+    rng = np.random.default_rng(3)
+    for it in range(4):
+        a = a_coefficient(it, 4)
+        r1, r2 = rng.random((3, 5, 2)), rng.random((3, 5, 2))
+        assert np.array_equal(big_a[it], 2.0 * a * r1 - a)
+        assert np.array_equal(big_c[it], 2.0 * r2)
+
+
+def _snap_to(points: np.ndarray, fitness: np.ndarray):
+    def evaluate(x):
+        idx = ((x[:, None, :] - points[None, :, :]) ** 2).sum(axis=2).argmin(axis=1)
+        return points[idx], fitness[idx]
+
+    return evaluate
+
+
+def test_gwo_ceiling_stops_early_with_the_same_best_and_the_same_draws():
+    rng = np.random.default_rng(5)
+    for trial in range(50):
+        points = rng.integers(0, 20, size=(12, 2)).astype(float)
+        fitness = rng.integers(0, 4, size=12).astype(float)  # many ties
+        evaluate = _snap_to(points, fitness)
+        start = points[rng.choice(12, size=int(rng.integers(1, 7)), replace=False)]
+        full_rng, cut_rng = np.random.default_rng(trial), np.random.default_rng(trial)
+        full = optimize(evaluate, start, 6, full_rng)
+        cut = optimize(evaluate, start, 6, cut_rng, ceiling=float(fitness.max()))
+        assert np.array_equal(full.best, cut.best)
+        assert full_rng.random() == cut_rng.random()
+
+
+def test_gwo_with_fewer_than_three_wolves_reports_the_fitness_of_its_best_point():
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        points = rng.uniform(0, 10, size=(5, 2))
+        fitness = rng.random(5)
+        evaluate = _snap_to(points, fitness)
+        result = optimize(evaluate, points[rng.choice(5, 2, replace=False)], 6, rng)
+        assert result.best_fitness == evaluate(result.best[None, :])[1][0]
 
 
 def test_gwo_converges_on_a_convex_fitness():
