@@ -24,7 +24,7 @@ from swarmctl.benchout import markdown_tables
 OURS = "gwo-iql"
 #: (label, key path in a result, True when larger is better)
 METRICS: tuple[tuple[str, tuple[str, ...], bool], ...] = (
-    ("steps to all victims (the victim, single-agent)", ("steps_to_all_victims",), False),
+    ("steps to all victims (the one victim on maze maps)", ("steps_to_all_victims",), False),
     ("steps to the whole map", ("steps_to_full_map",), False),
 )
 
@@ -79,6 +79,60 @@ def rank_table(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def summary(doc: dict[str, Any]) -> list[str]:
+    """The short reading: where gwo-iql ranks first, whom it beats everywhere, what is not
+    established, identical-run baselines and how tight the oracle bound is."""
+    scenarios = doc["scenarios"]
+    baselines = [a for a in doc["algorithms"] if a != OURS]
+    lines = []
+    for i, (label, _, larger) in enumerate(_metrics(scenarios[0])):
+
+        def res(sc: dict[str, Any], alg: str, i: int = i) -> dict[str, Any]:
+            return _get(sc["results"][alg], _metrics(sc)[i][1])  # checkpoint per scenario
+
+        first, always, never = [], [], []
+        for sc in scenarios:
+            ours = res(sc, OURS)
+            if not any(compare(res(sc, a), ours, larger)[0] for a in baselines):
+                first.append(sc["name"])
+        for base in baselines:
+            outcomes = [compare(res(sc, OURS), res(sc, base), larger) for sc in scenarios]
+            if all(beat and not note for beat, note in outcomes):
+                always.append(base)
+            if not any(beat and not note for beat, note in outcomes):
+                never.append(base)
+        lines.append(
+            f"- {label}: {OURS} is first of {len(doc['algorithms'])} on "
+            f"{len(first)}/{len(scenarios)} maps{' (' + ', '.join(first) + ')' if first else ''}; "
+            f"it is clearly ahead on all {len(scenarios)} of: {', '.join(always) or 'none'}; "
+            f"it is never clearly ahead of: {', '.join(never) or 'none'}."
+        )
+    fixed = [
+        a
+        for a in doc["algorithms"]
+        if all(sc["results"][a]["steps_to_full_map"]["ci95"] == 0.0 for sc in scenarios)
+    ]
+    if fixed:
+        lines.append(
+            f"- {', '.join(fixed)} gave the same whole-map step count in every run on every map "
+            "(the seed did not change them), so their interval is 0."
+        )
+    ratios = []
+    for sc in scenarios:
+        means = [r["steps_to_full_map"]["mean"] for r in sc["results"].values()]
+        best = min((m for m in means if m is not None), default=None)
+        bound = sc["lower_bound"]["steps_to_full_map"]
+        if best is not None and bound:
+            ratios.append(best / bound)
+    if ratios:
+        lines.append(
+            f"- The oracle's whole-map lower bound is {min(ratios):.1f}-{max(ratios):.1f} times "
+            "below the best algorithm's mean, so the ratios to it measure the bound's slack as "
+            "much as the planners."
+        )
+    return lines
+
+
 def ordering_statements(doc: dict[str, Any]) -> list[str]:
     """One line per baseline and metric: where gwo-iql beats it and where it does not."""
     scenarios = doc["scenarios"]
@@ -111,10 +165,12 @@ def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
         "",
         "```",
         doc["command"] + " --json results.json",
-        f"python benchmarks/paper_results.py results.json   # {date}",
+        "python benchmarks/paper_results.py results.json"
+        + (f" --commit {commit}" if commit else "")
+        + f"   # {date}",
         "```",
         "",
-        (f"Code: commit `{commit}`. " if commit else "")
+        (f"Code: a clean export (`git archive`) of commit `{commit}`. " if commit else "")
         + f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics.",
         "",
         markdown_tables(doc),
@@ -125,6 +181,8 @@ def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
         'with a better mean; "within CI" = the two 95 % intervals overlap, so the order is '
         "not established by 20 runs):",
     ]
+    parts += ["", "In short:", ""]
+    parts += summary(doc)
     parts += ["", f"Rank of {OURS} among all algorithms (1 = best):", ""]
     parts += rank_table(doc)
     parts += ["", "Per baseline:"]
