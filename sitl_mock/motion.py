@@ -23,10 +23,20 @@ IN_AIR_M = 0.1
 #: altitude error (m) within which a climb or descent target counts as reached
 ARRIVE_ALT_M = 0.3
 _FALL_CRASH_MPS = 2.0
+#: longest physics step (simulated s): a longer tick (high speedup, a stalled process) is flown
+#: in sub-steps, so the position loop keeps braking instead of coasting through a wall
+MAX_STEP_S = 0.05
 
 
 def advance(v: Vehicle, dt: float, blocked: np.ndarray | None, t_s: float) -> None:
     """Move ``v`` by ``dt`` s toward its target (armed) or let it fall (disarmed)."""
+    steps = max(1, math.ceil(dt / MAX_STEP_S))
+    h = dt / steps
+    for k in range(steps):
+        _advance(v, h, blocked, t_s - dt + (k + 1) * h)
+
+
+def _advance(v: Vehicle, dt: float, blocked: np.ndarray | None, t_s: float) -> None:
     lim = v.limits
     if not v.armed:
         if v.in_air or v.vd < 0:  # no thrust: fall

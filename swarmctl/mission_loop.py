@@ -23,12 +23,15 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO, TypeVar
 
+from swarmctl.feedforward import DEFAULT_TAPER_M, FeedForward
 from swarmctl.fleet.commands import CommandError
 from swarmctl.grid import Cell, action_between, cell_to_ned
 from swarmctl.homing import home_moves
 from swarmctl.liveview import LiveView, Snapshot, UavRow
 from swarmctl.perception import PerceptionDecoder
 from swarmctl.planning.belief import BLOCKED, FREE
+from swarmctl.planning.engine import EngineConfig, MissionEngine
+from swarmctl.planning.registry import make_planner
 from swarmctl.records import EventLog, TlogWriter
 from swarmctl.report import UavFigures, build_report, render_markdown, write_report
 from swarmctl.sensor import Observation
@@ -38,6 +41,9 @@ T = TypeVar("T")
 MAV_STATE_EMERGENCY = 6
 #: coverage milestones reported as events (percent of the mission map's reachable cells)
 COVERAGE_MILESTONES = (25, 50, 75, 100)
+#: simulated seconds per tick of the embedded mock, and its highest wall tick rate
+MOCK_TICK_S = 0.05
+MOCK_TICK_MAX_HZ = 250.0
 #: a scan stamped this far from the vehicle's clock comes from another clock: take it on receipt
 _FOREIGN_CLOCK_US = 60_000_000
 
@@ -55,6 +61,7 @@ class FlyOptions:
     max_wall_s: float | None = None
     connect_timeout_s: float = 10.0
     mock_faults: Path | None = None
+    feed_forward_taper_m: float = DEFAULT_TAPER_M
     out: TextIO | None = None
     tty: bool | None = None
 
@@ -109,6 +116,7 @@ class Uav:
     decoder: PerceptionDecoder
     state: str = "connecting"
     target: Cell | None = None
+    move: tuple[tuple[float, float], tuple[float, float]] | None = None  # local NE start, target
     arrived: bool = False
     capture_after_us: int | None = None
     observation: Observation | None = None
@@ -151,6 +159,7 @@ async def fly(options: FlyOptions) -> int:
             base_port=0,
             faults=options.mock_faults,
             signing_key=signing.key if signing is not None else None,
+            tick_hz=mock_tick_hz(speedup),
         )
         async with MockFleet(config) as mock:
             endpoints = list(mock.endpoints)
@@ -161,6 +170,14 @@ async def fly(options: FlyOptions) -> int:
     finally:
         events.close()
         tlog.close()
+
+
+def mock_tick_hz(speedup: float) -> float:
+    """Wall tick rate of the embedded mock. Setpoints take effect and telemetry leaves once per
+    tick; at the mock's 50 Hz default and speedup 10 that is every 0.2 simulated seconds, far
+    coarser than an autopilot's loop. Ticks keep it at ``MOCK_TICK_S`` simulated seconds, at most
+    ``MOCK_TICK_MAX_HZ`` wall."""
+    return min(max(50.0, speedup / MOCK_TICK_S), MOCK_TICK_MAX_HZ)
 
 
 def _signing(mission: Any) -> Any:
@@ -264,6 +281,7 @@ class MissionLoop:
         )
         self.view = LiveView(options.out or _stdout(), tty=(options.tty if options.live else False))
         self.engine: Any = None
+        self.feed_forward = FeedForward(mission.flight.speed_mps, options.feed_forward_taper_m)
         self._wall0 = time.monotonic()
         self._boot0: dict[str, float] = {}
         self._milestones: list[int] = list(COVERAGE_MILESTONES)
@@ -339,10 +357,7 @@ class MissionLoop:
             self._set_state(u, "searching")
         self._after_advance(observations)
 
-    def _make_engine(self) -> Any:
-        from swarmctl.planning.engine import EngineConfig, MissionEngine
-        from swarmctl.planning.registry import make_planner
-
+    def _make_engine(self) -> MissionEngine:
         m = self.mission
         config = EngineConfig(
             shape=m.world.shape,
@@ -511,9 +526,15 @@ class MissionLoop:
         for uid, cell in targets.items():
             u = self.uavs[uid]
             here = u.vehicle.cell or cell
-            u.vehicle.set_target(cell, alt)  # position only: see docs/fly.md (feed-forward)
+            u.vehicle.set_target(cell, alt)
             if u.vehicle.target_cell != cell:  # refused by the guard: hold where it is
                 u.target = u.vehicle.target_cell or here
+            cs = self.mission.cell_size_m
+            u.move = (
+                cell_to_ned(here, cs, origin=u.start),
+                cell_to_ned(u.target, cs, origin=u.start),
+            )
+            self._feed_forward(u)
         waiting = set(targets)
         deadline = time.monotonic() + self.timing.step_timeout_s
         extended = False
@@ -596,6 +617,7 @@ class MissionLoop:
             v = u.vehicle
             if u.flying and not u.failed:
                 v.feed_watchdog(self.timing.watchdog_s)
+                self._feed_forward(u)
             p = v.position_ned
             if p is not None:
                 if u.last_ned is not None:
@@ -607,6 +629,12 @@ class MissionLoop:
         if self.options.max_wall_s is not None and self._end_reason is None:
             if time.monotonic() - self._wall0 > self.options.max_wall_s:
                 self._end_reason = "max_time"
+
+    def _feed_forward(self, u: Uav) -> None:
+        """Recompute the tapered feed-forward of the current move from the latest position."""
+        p = u.vehicle.position_ned
+        if u.move is not None and p is not None:
+            u.vehicle.set_feed_forward(self.feed_forward.velocity(*u.move, (p[0], p[1])))
 
     def _check_health(self, u: Uav) -> None:
         v = u.vehicle

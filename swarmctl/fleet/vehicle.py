@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import logging
 import math
 import time
@@ -449,6 +450,15 @@ class Vehicle:
         n, e = grid.cell_to_ned(cell, self.cell_size_m, origin=self.start_cell)
         self.target_cell = cell
         self._stream.set_target(Target(n, e, -altitude_m, *velocity_ff_ned))
+
+    def set_feed_forward(self, velocity_ned: tuple[float, float, float]) -> None:
+        """Replace the velocity feed-forward of the target being streamed (the guard already
+        accepted its position); no-op while nothing is streamed."""
+        t = self._stream.target
+        if t is not None:
+            self._stream.target = dataclasses.replace(
+                t, vn_mps=velocity_ned[0], ve_mps=velocity_ned[1], vd_mps=velocity_ned[2]
+            )
 
     def feed_watchdog(self, deadline_s: float) -> None:
         """Keep the stream alive for ``deadline_s`` more seconds; unfed, it stops."""

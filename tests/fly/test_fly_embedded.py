@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
 from swarmctl.simulate import run_mission
 from tests.fly.conftest import MISSIONS
+from tests.fly.moves import max_overshoot_m
 
 QUICKSTART = MISSIONS / "quickstart.yaml"
 
@@ -97,3 +99,25 @@ def test_bad_flags_are_one_line_errors(tmp_path, capsys):
     assert exc.value.code == 2
     assert main(["fly", str(tmp_path / "missing.yaml"), "--logs", str(tmp_path)]) == 2
     assert "missing.yaml" in capsys.readouterr().err
+
+
+def test_fly_never_overshoots_a_cell_by_more_than_the_tolerance(flight):
+    _, _, path = flight
+    tolerance = load_mission(QUICKSTART).flight.arrival_tolerance_m
+    overshoot = max_overshoot_m(path / "flight.tlog")
+    assert set(overshoot) == {1, 2}
+    assert max(overshoot.values()) <= tolerance, overshoot
+
+
+def test_fly_sends_a_feed_forward_along_the_move(flight):
+    _, _, path = flight
+    log = mavutil.mavlink_connection(str(path / "flight.tlog"))
+    speeds = []
+    for _ in range(2_000_000):
+        msg = log.recv_match(type="SET_POSITION_TARGET_LOCAL_NED")
+        if msg is None:
+            break
+        speeds.append(math.hypot(msg.vx, msg.vy))
+    speed_mps = load_mission(QUICKSTART).flight.speed_mps
+    assert max(speeds) > 0.05 and max(speeds) <= speed_mps
+    assert min(speeds) == 0.0  # at the centres (and during take-off) it is zero
