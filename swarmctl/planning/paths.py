@@ -12,7 +12,6 @@ stays small and switches to the compiled tree otherwise, caching trees until the
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Container, Mapping, Sequence, Set
 from functools import lru_cache
 
@@ -120,6 +119,10 @@ class SearchResult:
         return out
 
 
+#: per flat cell, the cells its allowed moves lead to (``grid.ACTIONS`` order), None = not known
+Adjacency = list["tuple[int, ...] | None"]
+
+
 def search(
     graph: GridGraph,
     passable: bytearray | bytes,
@@ -132,6 +135,7 @@ def search(
     max_dist: int = -1,
     slack: int = -1,
     budget: int = -1,
+    adjacency: Adjacency | None = None,
 ) -> SearchResult | None:
     """Breadth-first search over cells whose ``passable`` byte equals ``free_value``.
 
@@ -142,47 +146,53 @@ def search(
     Cells in ``avoid`` are never entered (sources excepted). With ``max_dist >= 0`` no cell
     farther is expanded; with ``slack >= 0`` none farther than ``slack`` steps beyond the first
     goal found. With ``budget >= 0`` the search gives up (None) before expanding more cells.
+    ``adjacency`` caches the allowed moves of expanded cells across calls (the caller resets
+    the entries of cells whose moves a map change may have altered); it is filled as needed.
     """
-    dist: dict[int, int] = {}
+    if adjacency is None:
+        adjacency = [None] * graph.size
     parent: dict[int, int] = {}
     found: list[tuple[int, int, int]] = []
     result = SearchResult(found, parent, -1)
-    queue: deque[int] = deque()
+    layer: list[int] = []
     for s in sources:
-        if s not in dist:
-            dist[s] = 0
+        if s not in parent:
             parent[s] = -1
-            queue.append(s)
+            layer.append(s)
     seen_goals: set[int] = set()
     moves = graph.moves
     faces = graph.faces
-    while queue:
-        if budget == 0:
-            return None
-        budget -= 1
-        u = queue.popleft()
-        du = dist[u]
-        if du == max_dist + 1 and max_dist >= 0:
-            break
-        if goals:
-            for g in faces[u]:
-                if g in goals and g not in excluded and g not in seen_goals:
-                    seen_goals.add(g)
-                    found.append((g, du, u))
-                    if len(found) == max_goals:
-                        return result
-                    if slack >= 0 and len(found) == 1:
-                        bound = du + slack
-                        max_dist = bound if max_dist < 0 else min(max_dist, bound)
-        dv = du + 1
-        for v, a, b in moves[u]:
-            if v in dist or passable[v] != free_value or v in avoid:
-                continue
-            if a >= 0 and (passable[a] != free_value or passable[b] != free_value):
-                continue
-            dist[v] = dv
-            parent[v] = u
-            queue.append(v)
+    du = 0
+    while layer and not 0 <= max_dist < du:
+        nxt: list[int] = []
+        for u in layer:
+            if budget == 0:
+                return None
+            budget -= 1
+            if goals:
+                for g in faces[u]:
+                    if g in goals and g not in excluded and g not in seen_goals:
+                        seen_goals.add(g)
+                        found.append((g, du, u))
+                        if len(found) == max_goals:
+                            return result
+                        if slack >= 0 and len(found) == 1:
+                            bound = du + slack
+                            max_dist = bound if max_dist < 0 else min(max_dist, bound)
+            near = adjacency[u]
+            if near is None:
+                near = adjacency[u] = tuple(
+                    v
+                    for v, a, b in moves[u]
+                    if passable[v] == free_value
+                    and (a < 0 or (passable[a] == free_value and passable[b] == free_value))
+                )
+            for v in near:
+                if v not in parent and v not in avoid:
+                    parent[v] = u
+                    nxt.append(v)
+        layer = nxt
+        du += 1
     return result
 
 
@@ -206,10 +216,17 @@ class PathFinder:
         self._grid: CompiledGrid | None = None  # built on the first compiled search
         self._stale: list[int] | None = None  # cells changed since written (None: rewrite all)
         self._trees: dict[tuple[tuple[int, ...], frozenset[int]], Tree] = {}
+        self._adjacency: Adjacency = [None] * graph.size
 
     def changed(self, cells: Sequence[int]) -> None:
         """The bytes of ``cells`` changed: cached trees and those cells' moves are stale."""
         self._trees.clear()
+        adjacency = self._adjacency
+        moves = self.graph.moves
+        for x in cells:  # the moves into x, or past x as a side cell, start at x or next to it
+            adjacency[x] = None
+            for u, _, _ in moves[x]:
+                adjacency[u] = None
         if self._stale is not None:
             self._stale.extend(cells)
             if len(self._stale) > self.graph.size // 16:  # rewriting all is cheaper
@@ -231,7 +248,13 @@ class PathFinder:
         if tree is None:
             args = (goals, max_goals, avoid, excluded, max_dist, slack)
             result = search(
-                self.graph, self.cells, self.free_value, sources, *args, budget=self.budget
+                self.graph,
+                self.cells,
+                self.free_value,
+                sources,
+                *args,
+                budget=self.budget,
+                adjacency=self._adjacency,
             )
             if result is not None:
                 return result
