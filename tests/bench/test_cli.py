@@ -11,12 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swarmctl.benchrun import BenchConfig, run_bench
+from swarmctl.cli import main
 from swarmctl.world.generate import generate
-
-pytest.importorskip("swarmctl.simulate")
-
-from swarmctl.benchrun import BenchConfig, run_bench  # noqa: E402
-from swarmctl.cli import main  # noqa: E402
 
 ALGOS = ("random", "gwo-iql")
 
