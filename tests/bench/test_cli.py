@@ -102,8 +102,9 @@ def test_command_writes_tables_json_csv_and_figures(missions, tmp_path, capsys):
     assert doc["scenarios"][1]["agents"] == 2
     lb = doc["scenarios"][0]["lower_bound"]
     res = doc["scenarios"][0]["results"]["gwo-iql"]
-    if res["steps_to_full_map"]["runs"]:
-        assert res["steps_to_full_map"]["mean"] >= lb["steps_to_full_map"]
+    assert res["steps_to_full_map"]["runs"] == 2
+    assert res["steps_to_full_map"]["mean"] >= lb["steps_to_full_map"]
+    assert res["ratio_to_bound"]["steps_to_full_map"]["mean"] >= 1.0
     assert len(list(csv.DictReader(rows.open()))) == 2 * 2 * len(ALGOS)
     assert sorted(p.name for p in figs.iterdir()) == ["coverage-pair.png", "coverage-solo.png"]
 
