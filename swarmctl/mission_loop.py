@@ -23,6 +23,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO, TypeVar
 
+from swarmctl.errors import UserError
 from swarmctl.feedforward import DEFAULT_TAPER_M, FeedForward
 from swarmctl.fleet.commands import CommandError
 from swarmctl.grid import Cell, action_between, cell_to_ned
@@ -840,6 +841,17 @@ class MissionLoop:
         out.write("\n" + render_markdown(report))
         out.write(f"\nrecords: {self.records}\n")
         out.flush()
+        self._save_qtable()
+
+    def _save_qtable(self) -> None:
+        """``planner.qtable_out``: what the planner learnt in this flight, saved as bench does."""
+        path = self.mission.planner.qtable_out
+        if path is None or self.engine is None:
+            return
+        try:
+            self.engine.planner.save(path)
+        except OSError as exc:
+            raise UserError(f"planner.qtable_out: cannot write {path}: {exc.strerror}") from None
 
     async def _fed(self, aw: Awaitable[T]) -> T:
         """Await ``aw`` while the loop keeps ticking (watchdogs fed, faults watched)."""
