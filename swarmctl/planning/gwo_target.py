@@ -23,7 +23,13 @@ import numpy as np
 from swarmctl.planning.gwo import optimize
 from swarmctl.planning.navigation import Goal
 from swarmctl.planning.params import require
-from swarmctl.planning.scoring import costs, crowding, footprint_radius, information_gain, positions
+from swarmctl.planning.scoring import (
+    costs,
+    crowding,
+    footprint_radius,
+    information_gains,
+    positions,
+)
 from swarmctl.planning.view import PlannerView
 
 
@@ -59,13 +65,17 @@ class GWOTargetParams:
 
 
 def fitness(
-    p: GWOTargetParams, view: PlannerView, agent: str, goals: Sequence[Goal], targets: list[int]
+    p: GWOTargetParams,
+    view: PlannerView,
+    agent: str,
+    goals: Sequence[Goal],
+    targets: list[int],
+    pts: np.ndarray,
 ) -> np.ndarray:
-    """``F(f)`` of every candidate (see module docstring)."""
+    """``F(f)`` of every candidate (see module docstring); ``pts`` are their (row, col)."""
     belief = view.belief
     radius = footprint_radius(belief)
-    pts = positions(belief, (g[0] for g in goals))
-    gain = np.array([information_gain(belief, g[0], radius) for g in goals], float)
+    gain = information_gains(belief, [g[0] for g in goals], radius)
     others = [belief.graph.index(c) for c in view.others(agent)] + targets
     crowd = crowding(pts, positions(belief, others), p.crowd_radius_cells)
     return p.w_gain * gain - p.w_cost * costs(goals) - p.w_crowd * crowd
@@ -82,8 +92,8 @@ def choose_gwo(
     """Index of the goal the GWO pack settles on."""
     if len(goals) == 1:
         return 0
-    f = fitness(p, view, agent, goals, targets)
     pts = positions(view.belief, (g[0] for g in goals))
+    f = fitness(p, view, agent, goals, targets, pts)
 
     def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d2 = ((x[:, None, :] - pts[None, :, :]) ** 2).sum(axis=2)

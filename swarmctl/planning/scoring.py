@@ -16,32 +16,30 @@ def footprint_radius(belief: BeliefMap) -> int:
     return max(1, math.ceil(belief.sensor.range_cells))
 
 
-def footprint(belief: BeliefMap, cell: int, radius: int) -> list[int]:
-    """Flat cells of the ``(2 radius + 1)^2`` square around ``cell``, clipped to the map."""
+def information_gains(
+    belief: BeliefMap, cells: Sequence[int], radius: int, covered_around: Iterable[int] = ()
+) -> np.ndarray:
+    """Per flat cell of ``cells``: the unknown cells of the ``(2 radius + 1)^2`` square around
+    it, clipped to the map, not counting those of the squares around ``covered_around`` (the
+    new cells a UAV could see there that no other UAV's target already shows)."""
     rows, cols = belief.shape
-    r0, c0 = divmod(cell, cols)
-    out = []
-    for r in range(max(0, r0 - radius), min(rows, r0 + radius + 1)):
-        base = r * cols
-        out.extend(base + c for c in range(max(0, c0 - radius), min(cols, c0 + radius + 1)))
-    return out
-
-
-def information_gain(
-    belief: BeliefMap, cell: int, radius: int, exclude: set[int] = frozenset()
-) -> int:
-    """Unknown cells in the footprint around ``cell`` (not counting ``exclude``): the new
-    cells a UAV could see there."""
-    cells = belief.cells
-    return sum(
-        1 for i in footprint(belief, cell, radius) if cells[i] == UNKNOWN and i not in exclude
-    )
+    side = 2 * radius + 1
+    width = cols + 2 * radius
+    unknown = np.zeros((rows + 2 * radius, width), dtype=bool)
+    unknown[radius : radius + rows, radius : radius + cols] = belief.state == UNKNOWN
+    for t in covered_around:
+        tr, tc = divmod(t, cols)
+        unknown[tr : tr + side, tc : tc + side] = False  # the square around t, padded frame
+    window = (np.arange(side)[:, None] * width + np.arange(side)[None, :]).reshape(-1)
+    r, c = np.divmod(np.asarray(cells, dtype=np.int64), cols)
+    return unknown.reshape(-1)[(r * width + c)[:, None] + window].sum(axis=1)
 
 
 def positions(belief: BeliefMap, flat: Iterable[int]) -> np.ndarray:
     """``(n, 2)`` float (row, col) of flat cells."""
-    idx = np.fromiter(flat, dtype=np.int64)
-    return np.stack(np.divmod(idx, belief.shape[1]), axis=1).astype(float)
+    cols = belief.shape[1]
+    rc = [divmod(i, cols) for i in flat]
+    return np.array(rc, dtype=float) if rc else np.zeros((0, 2))
 
 
 def crowding(points: np.ndarray, others: np.ndarray, radius_cells: float) -> np.ndarray:

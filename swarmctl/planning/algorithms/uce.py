@@ -14,7 +14,7 @@ import numpy as np
 from swarmctl.planning.frontier_planner import FrontierPlanner
 from swarmctl.planning.navigation import Goal
 from swarmctl.planning.params import require
-from swarmctl.planning.scoring import costs, footprint, footprint_radius, information_gain
+from swarmctl.planning.scoring import costs, footprint_radius, information_gains
 from swarmctl.planning.view import PlannerView
 
 
@@ -47,8 +47,7 @@ class UCE(FrontierPlanner):
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief
         radius = footprint_radius(belief)
-        covered: set[int] = set()
-        for t in self.nav.other_targets(agent):
-            covered.update(footprint(belief, t, radius))
-        utility = np.array([information_gain(belief, g[0], radius, covered) for g in goals], float)
+        utility = information_gains(
+            belief, [g[0] for g in goals], radius, self.nav.other_targets(agent)
+        )
         return int(np.argmax(utility - self.params.beta * costs(goals)))
