@@ -66,12 +66,23 @@ class Pymav:
                 return m
         return None
 
-    async def command(self, command: int, *params: float, timeout_s: float = 3.0) -> int | None:
-        """Send COMMAND_LONG and return the result of the ACK for that command id."""
+    async def command(
+        self, command: int, *params: float, timeout_s: float = 3.0, attempts: int = 3
+    ) -> int | None:
+        """Send COMMAND_LONG and return the result of the ACK for that command id.
+
+        Like a real GCS (MAVSDK: 3 tries), it resends with the confirmation field counting up
+        when no ACK comes back, so one datagram lost on a loaded machine is not a test failure.
+        """
         p = list(params) + [0.0] * (7 - len(params))
-        self.conn.mav.command_long_send(self.conn.target_system, 1, command, 0, *p)
-        ack = await self.recv("COMMAND_ACK", timeout_s, lambda m: m.command == command)
-        return None if ack is None else ack.result
+        for confirmation in range(attempts):
+            self.conn.mav.command_long_send(self.conn.target_system, 1, command, confirmation, *p)
+            ack = await self.recv(
+                "COMMAND_ACK", timeout_s / attempts, lambda m: m.command == command
+            )
+            if ack is not None:
+                return ack.result
+        return None
 
     def setpoint(
         self,
