@@ -200,7 +200,14 @@ class Fleet:
         timeout = f"{self.config.discover_timeout_s:g} s"
         census = group.census
         if not census.heartbeats:
-            raise UserError(f"no MAVLink heartbeat on {where} within {timeout}")
+            refused = group.link.stats.refused_signatures
+            why = (
+                f" ({refused} packets refused as unsigned or signed with another key: "
+                "check signing.key_file)"
+                if refused
+                else ""
+            )
+            raise UserError(f"no MAVLink heartbeat on {where} within {timeout}{why}")
         found = census.autopilots()
         if not found:
             seen = ", ".join(
