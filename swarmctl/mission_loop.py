@@ -478,7 +478,12 @@ class MissionLoop:
                         await self._land([u])
                 continue
             stalled = 0
-            await self._fly_to(targets, capture=False)
+            # the way home is planned on the belief: keep it current (a collapse behind the
+            # fleet) with each UAV's first scan at each cell, as in the search
+            observations = await self._fly_to(targets, capture=True)
+            for obs in observations.values():
+                if obs is not None:
+                    self.engine.belief.integrate(obs)
         await self._land([u for u in self.uavs.values() if u.flying])
 
     async def _land(self, uavs: Iterable[Uav]) -> None:
