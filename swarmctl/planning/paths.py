@@ -207,7 +207,7 @@ class PathFinder:
     """
 
     def __init__(
-        self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 256
+        self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 128
     ) -> None:
         self.graph = graph
         self.cells = cells
