@@ -34,7 +34,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.mission_loop import FlyOptions, fly
+from swarmctl.flight import FlyOptions, fly
 from swarmctl.planning import engine as engine_module
 from swarmctl.records import read_tlog
 from swarmctl.world import save_movingai

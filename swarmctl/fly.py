@@ -2,7 +2,7 @@
 
 With no endpoints in the mission (no fleet ``connect:`` and no ``network:``) the embedded
 ``sitl_mock`` is started in-process on loopback; otherwise the controller connects to the
-vehicles the mission names. The mission loop itself is in :mod:`swarmctl.mission_loop`.
+vehicles the mission names. The mission loop itself is in :mod:`swarmctl.flight`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from swarmctl.errors import UserError
-from swarmctl.mission_loop import FlyOptions, fly
+from swarmctl.flight import FlyOptions, fly
 
 #: Default speedup of the embedded mock: a bundled mission flies in well under a minute.
 DEFAULT_MOCK_SPEEDUP = 10.0

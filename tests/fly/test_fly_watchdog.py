@@ -10,8 +10,7 @@ import json
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl import mission_loop
-from swarmctl.mission_loop import FlyOptions, MissionLoop, fly
+from swarmctl.flight import FlyOptions, MissionLoop, fly
 from swarmctl.records import read_events, read_tlog
 from tests.fly.conftest import MISSIONS
 
@@ -28,7 +27,7 @@ async def test_a_stalled_loop_stops_the_stream_and_the_autopilot_holds(tmp_path,
             await asyncio.sleep(STALL_S)
         return await original(self, targets, capture)
 
-    monkeypatch.setattr(mission_loop.MissionLoop, "_fly_to", stalling)
+    monkeypatch.setattr(MissionLoop, "_fly_to", stalling)
     code = await fly(
         FlyOptions(
             mission_path=MISSIONS / "quickstart.yaml",

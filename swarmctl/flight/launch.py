@@ -1,0 +1,128 @@
+"""Starting a flight: the records, the embedded mock or the external vehicles, the fleet."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from swarmctl.flight.loop import MissionLoop
+from swarmctl.flight.options import FlyOptions, LoopTiming
+from swarmctl.records import EventLog, TlogWriter
+
+#: simulated seconds per tick of the embedded mock, and its highest wall tick rate
+MOCK_TICK_S = 0.05
+MOCK_TICK_MAX_HZ = 250.0
+
+
+async def fly(options: FlyOptions) -> int:
+    """Load the mission, start or connect the fleet, fly, land, report. Returns the exit code."""
+    from swarmctl.mission import load_mission
+
+    mission = load_mission(options.mission_path)
+    external = mission.network is not None or any(e.connect for e in mission.fleet)
+    speedup = options.speedup or (1.0 if external else options.default_mock_speedup)
+    signing = _signing(mission)
+    records = _records_dir(options.logs_dir, mission.name)
+    tlog = TlogWriter(records / "flight.tlog")
+    events = EventLog(records / "events.jsonl")
+    try:
+        if external:
+            fleet = _fleet(mission, None, mission.network, speedup, options, tlog, signing)
+            return await _fly_fleet(mission, options, speedup, records, events, fleet)
+        from sitl_mock import MockConfig, MockFleet
+
+        config = MockConfig(
+            count=len(mission.fleet),
+            autopilot=options.autopilot,
+            mission=mission,
+            speedup=speedup,
+            base_port=0,
+            faults=options.mock_faults,
+            signing_key=signing.key if signing is not None else None,
+            tick_hz=mock_tick_hz(speedup),
+        )
+        async with MockFleet(config) as mock:
+            endpoints = list(mock.endpoints)
+            network = endpoints[0] if len(endpoints) == 1 and len(mission.fleet) > 1 else None
+            per_vehicle = None if network else endpoints
+            fleet = _fleet(mission, per_vehicle, network, speedup, options, tlog, signing)
+            return await _fly_fleet(mission, options, speedup, records, events, fleet)
+    finally:
+        events.close()
+        tlog.close()
+
+
+def mock_tick_hz(speedup: float) -> float:
+    """Wall tick rate of the embedded mock. Setpoints take effect and telemetry leaves once per
+    tick; at the mock's 50 Hz default and speedup 10 that is every 0.2 simulated seconds, far
+    coarser than an autopilot's loop. Ticks keep it at ``MOCK_TICK_S`` simulated seconds, at most
+    ``MOCK_TICK_MAX_HZ`` wall."""
+    return min(max(50.0, speedup / MOCK_TICK_S), MOCK_TICK_MAX_HZ)
+
+
+def _signing(mission: Any) -> Any:
+    from swarmctl.fleet import SigningConfig, load_key
+
+    spec = mission.signing
+    if spec is None:
+        return None
+    return SigningConfig(load_key(spec.key_file), require=spec.require)
+
+
+def _fleet(
+    mission: Any,
+    endpoints: list[str] | None,
+    network: str | None,
+    speedup: float,
+    options: FlyOptions,
+    tlog: TlogWriter,
+    signing: Any,
+) -> Any:
+    """The controller's fleet for the mission (``endpoints``: one per entry, overriding the
+    mission's ``connect:``)."""
+    from swarmctl.fleet import Fleet, FleetConfig, VehicleConfig, VehicleSpec
+
+    timing = LoopTiming.for_mission(mission, speedup, options.connect_timeout_s)
+    specs = [
+        VehicleSpec(
+            e.id,
+            tuple(e.start),
+            connect=endpoints[i] if endpoints is not None else e.connect,
+            sysid=e.sysid,
+        )
+        for i, e in enumerate(mission.fleet)
+    ]
+    config = FleetConfig(
+        discover_timeout_s=options.connect_timeout_s,
+        vehicle=VehicleConfig(
+            heartbeat_timeout_s=timing.heartbeat_timeout_s,
+            setpoint_rate_hz=timing.setpoint_rate_hz,
+        ),
+    )
+    return Fleet(specs, mission.cell_size_m, network, tlog, signing, config)
+
+
+async def _fly_fleet(
+    mission: Any,
+    options: FlyOptions,
+    speedup: float,
+    records: Path,
+    events: EventLog,
+    fleet: Any,
+) -> int:
+    timing = LoopTiming.for_mission(mission, speedup, options.connect_timeout_s)
+    async with fleet:
+        loop = MissionLoop(mission, options, speedup, timing, records, events, fleet.vehicles)
+        return await loop.run()
+
+
+def _records_dir(logs_dir: Path, mission_name: str) -> Path:
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    base = logs_dir / f"{mission_name}-{stamp}"
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}-{n}")
+    path.mkdir(parents=True)
+    return path

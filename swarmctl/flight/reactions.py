@@ -1,0 +1,168 @@
+"""Fault reactions of ``swarmctl fly`` (docs/fly.md, failsafes): every tick feeds the watchdogs and
+checks health, battery and mode; link changes, failures and perception arrive as callbacks; engine
+changes wait for the end of the joint step."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import time
+from typing import Any
+
+from swarmctl.fleet.commands import CommandError
+from swarmctl.flight.uav import Uav
+from swarmctl.grid import Cell
+from swarmctl.planning.belief import BLOCKED, FREE
+
+MAV_STATE_EMERGENCY = 6
+#: a scan stamped this far from the vehicle's clock comes from another clock: take it on receipt
+_FOREIGN_CLOCK_US = 60_000_000
+
+
+class Reactions:
+    """What the loop watches every tick and how it reacts to faults.
+
+    State lives in :class:`swarmctl.flight.loop.MissionLoop`, which combines the parts."""
+
+    def _tick(self) -> None:
+        """Feed the watchdogs, track distance, detect failures and battery levels."""
+        for u in self.uavs.values():
+            v = u.vehicle
+            if u.flying and not u.failed:
+                v.feed_watchdog(self.timing.watchdog_s)
+                self._feed_forward(u)
+            p = v.position_ned
+            if p is not None:
+                if u.last_ned is not None:
+                    u.distance_m += math.dist(p, u.last_ned)
+                u.last_ned = p
+            if u.flying and not u.failed:
+                self._check_health(u)
+        self._refresh_view()
+        if self.options.max_wall_s is not None and self._end_reason is None:
+            if time.monotonic() - self._wall0 > self.options.max_wall_s:
+                self._end_reason = "max_time"
+
+    def _check_health(self, u: Uav) -> None:
+        v = u.vehicle
+        if v.system_status == MAV_STATE_EMERGENCY or (u.link_ok and not v.armed):
+            reason = u.statustext or ("emergency" if v.armed else "disarmed in the air")
+            self._fail(u, reason)
+            return
+        offboard = v.flavour.offboard_mode if v.flavour else None
+        if u.link_ok and u.state in ("searching", "returning", "lost") and v.mode_name != offboard:
+            if u.reengage is None or u.reengage.done():
+                self._failsafe(u, "offboard_loss", f"autopilot switched to {v.mode_name}")
+                u.reengage = asyncio.get_running_loop().create_task(self._reengage(u))
+        pct = v.battery_percent
+        if pct is None:
+            return
+        battery = self.mission.battery
+        if pct <= 100.0 * battery.critical_fraction and u.battery_level != "critical":
+            u.battery_level = "critical"
+            self._emit("battery", uav=u.id, level="critical", percent=pct)
+            self._failsafe(u, "battery_critical", f"{pct:.0f} %: landing now")
+            self._leave_search(u, "battery_critical")
+            self._set_state(u, "landing")
+            asyncio.get_running_loop().create_task(self._land_after_critical(u))
+        elif pct <= 100.0 * battery.low_fraction and u.battery_level is None:
+            u.battery_level = "low"
+            self._emit("battery", uav=u.id, level="low", percent=pct)
+            self._failsafe(u, "battery_low", f"{pct:.0f} %: returning home")
+            self._leave_search(u, "battery_low")
+            if u.state in ("searching", "lost"):
+                self._set_state(u, "returning")
+
+    async def _reengage(self, u: Uav) -> None:
+        """The autopilot left offboard (its offboard-loss failsafe): stream and switch back."""
+        with contextlib.suppress(CommandError, TimeoutError):
+            await u.vehicle.start_offboard()
+
+    async def _land_after_critical(self, u: Uav) -> None:
+        with contextlib.suppress(CommandError, TimeoutError):
+            await u.vehicle.land()
+            if await u.vehicle.wait_landed(self.timing.setup_timeout_s):
+                self._set_state(u, "landed")
+                self._emit("landed", uav=u.id, cell=list(u.vehicle.cell or u.start))
+
+    def _leave_search(self, u: Uav, reason: str) -> None:
+        if self.engine is not None and u.id in self.engine.live:
+            u.pending.append(f"fail:{reason}")
+
+    def _fail(self, u: Uav, reason: str) -> None:
+        u.failed = reason
+        u.vehicle.stop_stream()
+        self._emit("failed", uav=u.id, reason=reason)
+        self._set_state(u, "failed")
+        self.view.note(f"{u.id} failed: {reason}")
+        if self.engine is not None:
+            u.pending.append(f"fail:{reason}")
+
+    def _lose(self, u: Uav) -> None:
+        if self.engine is not None and u.id in self.engine.live:
+            self.engine.lose(u.id)
+        if u.state not in ("failed", "landed", "landing"):
+            self._set_state(u, "lost")
+
+    def _apply_pending(self) -> None:
+        """Engine changes decided during a step (failures) take effect between steps."""
+        for u in self.uavs.values():
+            while u.pending:
+                kind, _, reason = u.pending.pop(0).partition(":")
+                if kind == "fail" and u.id in self.engine.live:
+                    self.engine.fail(u.id, reason)
+                elif kind == "lose":
+                    self._lose(u)
+
+    def _link_change(self, u: Uav, ok: bool) -> None:
+        u.link_ok = ok
+        self._emit("link_regained" if ok else "link_lost", uav=u.id)
+        self.view.note(f"{u.id}: link {'regained' if ok else 'lost'}")
+        if not ok and u.state == "searching":
+            u.pending.append("lose:")
+
+    def _failsafe(self, u: Uav, kind: str, detail: str) -> None:
+        self._emit("failsafe", uav=u.id, kind=kind, detail=detail)
+        self.view.note(f"{u.id}: failsafe {kind}: {detail}")
+
+    def _statustext(self, u: Uav, msg: Any) -> None:
+        if msg.get_srcComponent() == u.vehicle.compid:
+            u.statustext = str(msg.text).strip()
+
+    def _perceive(self, u: Uav, msg: Any) -> None:
+        cell = u.vehicle.cell
+        if cell is None:
+            return
+        obs = u.decoder.feed(msg, cell)
+        if obs is None or u.capture_after_us is None:
+            return
+        stamp = int(msg.time_usec)
+        if stamp < u.capture_after_us and u.capture_after_us - stamp < _FOREIGN_CLOCK_US:
+            return  # taken before arrival
+        u.observation, u.capture_after_us = obs, None
+
+    def _bad_packet(self, reason: str, detail: str) -> None:
+        self.view.note(f"bad perception packet ({reason}): {detail}")
+
+    def _guard(self, u: Uav, cell: Cell) -> str | None:
+        """Last check before a target is sent: known walls and other UAVs' cells."""
+        state = self.engine.belief.state[cell]
+        if state == BLOCKED:
+            return "wall"
+        if state != FREE:
+            return "unknown"
+        for other in self.uavs.values():
+            if other is u or not other.flying or other.failed:
+                continue
+            if cell == other.target or (other.state == "lost" and cell == other.vehicle.cell):
+                return "reserved"
+        return None
+
+    def _limit_reached(self) -> str | None:
+        if self._end_reason is not None:
+            return self._end_reason
+        max_time = self.mission.limits.max_time_s
+        if max_time is not None and self._mission_time() >= max_time:
+            return "max_time"
+        return None
