@@ -203,8 +203,10 @@ class PathFinder:
     Python with at most ``budget`` expanded cells (cheap when the goals are near); past that,
     the compiled BFS of the whole reachable map answers, and its tree is kept for later
     searches from the same sources until :meth:`changed` is called (the other planners' and
-    UAVs' searches of one joint step reuse it).
+    UAVs' searches of one joint step reuse it), at most ``max_trees`` of them (oldest dropped).
     """
+
+    max_trees = 16
 
     def __init__(
         self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 128
@@ -274,5 +276,7 @@ class PathFinder:
             grid.update(passable, np.array(self._stale, dtype=np.int64))
         self._stale = []
         tree = grid.tree(key[0], key[1])
+        if len(self._trees) >= self.max_trees:  # the map may stay unchanged for long: bound it
+            del self._trees[next(iter(self._trees))]
         self._trees[key] = tree
         return tree

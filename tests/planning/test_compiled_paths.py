@@ -145,3 +145,12 @@ def test_compiled_map_follows_small_and_large_changes():
         finder.changed(changed)
         for q in _queries(rng, cells, 3):
             _same(finder.search(**q), search(graph, cells, FREE, **q))
+
+
+def test_path_finder_keeps_at_most_max_trees_while_the_map_is_unchanged():
+    graph = grid_graph((6, 6))
+    cells = bytearray([FREE] * 35 + [UNKNOWN])
+    finder = PathFinder(graph, cells, FREE, budget=0)
+    for source in range(30):
+        assert finder.search([source], {35}).goals[0][0] == 35
+    assert len(finder._trees) == finder.max_trees
