@@ -39,7 +39,7 @@ def advance(v: Vehicle, dt: float, blocked: np.ndarray | None, t_s: float) -> No
 def _advance(v: Vehicle, dt: float, blocked: np.ndarray | None, t_s: float) -> None:
     lim = v.limits
     if not v.armed:
-        if v.in_air or v.vd < 0:  # no thrust: fall
+        if v.d < 0.0 or v.vd < 0:  # no thrust: fall until the ground (not just below IN_AIR_M)
             v.vd += kinematics.GRAVITY_MPS2 * dt
             v.vn *= 0.98
             v.ve *= 0.98
