@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
 import math
 from pathlib import Path
 
@@ -207,7 +206,8 @@ async def test_motor_failure_hook_drops_the_vehicle_out() -> None:
             text = await gcs.recv("STATUSTEXT", 3, lambda m: "motor failure" in m.text)
             assert text is not None and v.crashed and not v.armed
             await until(lambda: not v.in_air, 3, "fall")
-            await asyncio.sleep(0.1)
-            assert v.position_ned[2] == 0.0
+            # it keeps falling below the in-air threshold and comes to rest on the ground
+            await until(lambda: v.position_ned[2] == 0.0, 3, "resting on the ground")
+            assert not v.armed and v.crashed
         finally:
             gcs.close()
