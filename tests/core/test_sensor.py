@@ -18,7 +18,9 @@ def test_observed_cells_inverts_the_scan_exactly(range_cells):
     model = sensor.SensorModel(range_cells=range_cells, cell_size_m=2.0)
     for cell in zip(*np.nonzero(~blocked), strict=True):
         cell = (int(cell[0]), int(cell[1]))
-        free, walls = sensor.observed_cells(cell, sensor.scan(blocked, cell, model), model, blocked.shape)
+        free, walls = sensor.observed_cells(
+            cell, sensor.scan(blocked, cell, model), model, blocked.shape
+        )
         assert not blocked[free[:, 0], free[:, 1]].any()
         assert blocked[walls[:, 0], walls[:, 1]].all()
         assert tuple(cell) in set(map(tuple, free.tolist()))
@@ -35,7 +37,9 @@ def test_radius_one_sees_the_eight_neighbours_in_open_space():
 def test_walls_block_line_of_sight():
     blocked = _corridor()
     model = sensor.SensorModel(range_cells=3)
-    free, walls = sensor.observed_cells((3, 2), sensor.scan(blocked, (3, 2), model), model, blocked.shape)
+    free, walls = sensor.observed_cells(
+        (3, 2), sensor.scan(blocked, (3, 2), model), model, blocked.shape
+    )
     free = {tuple(c) for c in free.tolist()}
     assert (3, 5) in free  # straight down the corridor
     assert (1, 4) not in free  # round the corner: hidden
@@ -66,8 +70,10 @@ def test_real_lidar_distance_inside_a_wall_cell_marks_that_cell():
     blocked = np.zeros((5, 5), dtype=bool)
     blocked[4, :] = True  # a wall two cells north
     exact = sensor.scan(blocked, (2, 2), model)
-    noisy = sensor.Scan(tuple(d + 7 if d <= exact.max_distance_cm else d for d in exact.distances_cm),
-                        exact.max_distance_cm)
+    noisy = sensor.Scan(
+        tuple(d + 7 if d <= exact.max_distance_cm else d for d in exact.distances_cm),
+        exact.max_distance_cm,
+    )
     a = sensor.observed_cells((2, 2), exact, model, blocked.shape)
     b = sensor.observed_cells((2, 2), noisy, model, blocked.shape)
     assert {tuple(c) for c in a[1].tolist()} == {tuple(c) for c in b[1].tolist()}
