@@ -23,14 +23,8 @@ def shared_flight(tmp_path_factory: pytest.TempPathFactory) -> SyntheticFlight:
 
 @pytest.fixture
 def replay_cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
-    """Run ``swarmctl replay ...`` through ``swarmctl.cli.main``; returns (code, stdout, stderr).
-
-    Only the replay subcommand is wired, so these tests do not depend on the other
-    subcommands' modules importing.
-    """
+    """Run ``swarmctl replay ...`` through ``swarmctl.cli.main``; returns (code, stdout, stderr)."""
     from swarmctl import cli
-
-    monkeypatch.setattr(cli, "SUBCOMMANDS", {"replay": cli.SUBCOMMANDS["replay"]})
 
     def run(*argv: str) -> tuple[int, str, str]:
         capsys.readouterr()
