@@ -76,8 +76,19 @@ def main() -> int:
         sel.register(s, selectors.EVENT_READ, i)
         socks.append(s)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sitl_mock", "--count", str(args.count), "--autopilot",
-         args.autopilot, "--base-port", str(base), "--log", str(log)],
+        [
+            sys.executable,
+            "-m",
+            "sitl_mock",
+            "--count",
+            str(args.count),
+            "--autopilot",
+            args.autopilot,
+            "--base-port",
+            str(base),
+            "--log",
+            str(log),
+        ],
         stdout=subprocess.DEVNULL,
     )
     gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
@@ -109,7 +120,8 @@ def main() -> int:
                 next_sp += period
                 for i, addr in peers.items():
                     msg = M.MAVLink_set_position_target_local_ned_message(
-                        0, i + 1, 1, 1, 0x0FF8, 0.0, 0.0, -2.0, 0, 0, 0, 0, 0, 0, 0, 0)
+                        0, i + 1, 1, 1, 0x0FF8, 0.0, 0.0, -2.0, 0, 0, 0, 0, 0, 0, 0, 0
+                    )
                     socks[i].sendto(msg.pack(gcs), addr)
                     sent += 1
             if now >= next_hb:
@@ -130,15 +142,19 @@ def main() -> int:
     n = args.count
     rx = (received - rx0) / wall
     tx = (sent - tx0) / wall
-    print(f"sitl_mock, {n} {args.autopilot} vehicles, default rates, {wall:.1f} s window "
-          f"(+{args.warmup:.0f} s warm-up)")
+    print(
+        f"sitl_mock, {n} {args.autopilot} vehicles, default rates, {wall:.1f} s window "
+        f"(+{args.warmup:.0f} s warm-up)"
+    )
     share = 100 * cpu / wall
     print(f"  CPU share of one core : {share:.1f} %  ({share / n:.2f} % per vehicle)")
     print(f"  peak RSS              : {rss:.1f} MiB")
     print(f"  messages sent by mock : {rx:.0f}/s ({rx / n:.1f}/s per vehicle, as received here)")
     print(f"  messages to the mock  : {tx:.0f}/s (setpoints {args.setpoint_hz:g} Hz + heartbeat)")
-    print(f"  whole run (mock log)  : sent {stop['sent']}, handled {stop['handled']}, "
-          f"ticks {stop['ticks']}")
+    print(
+        f"  whole run (mock log)  : sent {stop['sent']}, handled {stop['handled']}, "
+        f"ticks {stop['ticks']}"
+    )
     return 0
 
 

@@ -64,8 +64,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--autopilot", choices=AUTOPILOTS, default="px4", help="flavour (default px4)")
     p.add_argument("--mission", help="mission YAML: fleet starts, walls, origin, battery")
     p.add_argument("--speedup", type=_positive, default=1.0, help="simulated s per wall s")
-    p.add_argument("--base-port", type=_port, default=14540,
-                   help="vehicle i sends to udp 127.0.0.1:(base-port + i); 0 = free ports")
+    p.add_argument(
+        "--base-port",
+        type=_port,
+        default=14540,
+        help="vehicle i sends to udp 127.0.0.1:(base-port + i); 0 = free ports",
+    )
     p.add_argument("--network", help="udp:HOST:PORT: all vehicles on one socket to one endpoint")
     p.add_argument("--faults", help="fault schedule YAML (docs/sitl_mock.md)")
     p.add_argument("--signing-key-file", help="MAVLink 2 signing key: 32 raw bytes or 64 hex")
@@ -107,8 +111,14 @@ def config_from_args(args: argparse.Namespace) -> MockConfig:
 
         parse_network(args.network)
     return MockConfig(
-        count=args.count, autopilot=args.autopilot, mission=mission, speedup=args.speedup,
-        base_port=args.base_port, network=args.network, faults=faults, signing_key=key,
+        count=args.count,
+        autopilot=args.autopilot,
+        mission=mission,
+        speedup=args.speedup,
+        base_port=args.base_port,
+        network=args.network,
+        faults=faults,
+        signing_key=key,
         log_path=args.log,
     )
 

@@ -136,9 +136,11 @@ def _on_param_set(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> Non
 
 def _param_value(v: Vehicle, name: str) -> None:
     p = v.params
-    v.send(M.MAVLink_param_value_message(
-        name.encode(), p.wire_value(name), p.param_type(name), len(p), p.index_of(name)
-    ))
+    v.send(
+        M.MAVLink_param_value_message(
+            name.encode(), p.wire_value(name), p.param_type(name), len(p), p.index_of(name)
+        )
+    )
 
 
 def _cmd_arm(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
@@ -288,10 +290,18 @@ HANDLERS: dict[str, Callable[[Vehicle, Any, tuple[int, int], float], None]] = {
     "PARAM_REQUEST_READ": _on_param_read,
     "PARAM_SET": _on_param_set,
     "MISSION_SET_CURRENT": _on_mission_set_current,
-    **{k: _on_mission for k in (
-        "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST",
-        "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_CLEAR_ALL",
-    )},
+    **{
+        k: _on_mission
+        for k in (
+            "MISSION_COUNT",
+            "MISSION_ITEM_INT",
+            "MISSION_ITEM",
+            "MISSION_REQUEST_LIST",
+            "MISSION_REQUEST_INT",
+            "MISSION_REQUEST",
+            "MISSION_CLEAR_ALL",
+        )
+    },
 }
 COMMANDS: dict[int, Callable[[Vehicle, list[float], tuple[int, int], float], int]] = {
     M.MAV_CMD_COMPONENT_ARM_DISARM: _cmd_arm,

@@ -81,5 +81,10 @@ def _battery(v: Vehicle) -> None:
 
 def _zero_velocity(t: Target) -> Target:
     """ArduPilot's guided timeout: velocity (and feed-forward) to zero, position axes kept."""
-    return Target(pos=list(t.pos), vel=[0.0, 0.0, 0.0], yaw_rad=t.yaw_rad, yaw_rate_rps=None,
-                  speed_xy_mps=t.speed_xy_mps)
+    return Target(
+        pos=list(t.pos),
+        vel=[0.0, 0.0, 0.0],
+        yaw_rad=t.yaw_rad,
+        yaw_rate_rps=None,
+        speed_xy_mps=t.speed_xy_mps,
+    )

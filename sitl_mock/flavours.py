@@ -226,10 +226,18 @@ ARDUPILOT = Flavour(
         "acceptance_m": ("WPNAV_RADIUS", 0.01),
     },
     battery=(
-        BatteryAction("low", "BATT_LOW_FRAC", action_param="FS_BATT_ENABLE",
-                      action_codes=("warn", "land", "rtl")),
-        BatteryAction("critical", "BATT_CRT_FRAC", action_param="BATT_FS_CRT_ACT",
-                      action_codes=("warn", "land", "rtl")),
+        BatteryAction(
+            "low",
+            "BATT_LOW_FRAC",
+            action_param="FS_BATT_ENABLE",
+            action_codes=("warn", "land", "rtl"),
+        ),
+        BatteryAction(
+            "critical",
+            "BATT_CRT_FRAC",
+            action_param="BATT_FS_CRT_ACT",
+            action_codes=("warn", "land", "rtl"),
+        ),
     ),
     params={
         "MAV_SYSID": 1,

@@ -89,12 +89,16 @@ class MockFleet:
         m = self.mission
         cfg = self.config
         if m is not None:
-            entries = [(e.sysid if e.sysid is not None else i + 1, tuple(e.start))
-                       for i, e in enumerate(m.fleet)]
+            entries = [
+                (e.sysid if e.sysid is not None else i + 1, tuple(e.start))
+                for i, e in enumerate(m.fleet)
+            ]
             o = m.origin
             origin = (o.lat_deg, o.lon_deg, o.alt_m) if o is not None else geo.DEFAULT_ORIGIN
             env_kw = dict(
-                cell_size_m=float(m.cell_size_m), origin=origin, gps_denied=bool(m.gps_denied),
+                cell_size_m=float(m.cell_size_m),
+                origin=origin,
+                gps_denied=bool(m.gps_denied),
                 battery_capacity_s=float(m.battery.capacity_s),
                 battery_low_fraction=float(m.battery.low_fraction),
                 battery_critical_fraction=float(m.battery.critical_fraction),
@@ -103,12 +107,21 @@ class MockFleet:
         else:
             entries = [(i + 1, (0, i)) for i in range(cfg.count)]
             env_kw = dict(
-                cell_size_m=cfg.cell_size_m, origin=geo.DEFAULT_ORIGIN, gps_denied=False,
-                battery_capacity_s=DEFAULT_BATTERY_CAPACITY_S, battery_low_fraction=None,
-                battery_critical_fraction=None, takeoff_alt_m=None,
+                cell_size_m=cfg.cell_size_m,
+                origin=geo.DEFAULT_ORIGIN,
+                gps_denied=False,
+                battery_capacity_s=DEFAULT_BATTERY_CAPACITY_S,
+                battery_low_fraction=None,
+                battery_critical_fraction=None,
+                takeoff_alt_m=None,
             )
-        env = VehicleEnv(**env_kw, ekf_align_s=cfg.ekf_align_s, signing_key=cfg.signing_key,
-                         clock=self.clock, log=self.log)
+        env = VehicleEnv(
+            **env_kw,
+            ekf_align_s=cfg.ekf_align_s,
+            signing_key=cfg.signing_key,
+            clock=self.clock,
+            log=self.log,
+        )
         vehicles = []
         for i, (sysid, start) in enumerate(entries):
             vehicles.append(Vehicle(sysid, start, self.flavour, env, self._sender(i)))
@@ -166,8 +179,13 @@ class MockFleet:
             from sitl_mock import faults
 
             faults.as_schedule(cfg.faults).attach(self)
-        self.log("start", vehicles=len(self.vehicles), autopilot=self.flavour.name,
-                 endpoints=self.endpoints, speedup=self.speedup)
+        self.log(
+            "start",
+            vehicles=len(self.vehicles),
+            autopilot=self.flavour.name,
+            endpoints=self.endpoints,
+            speedup=self.speedup,
+        )
         self._task = asyncio.create_task(self._run(), name="sitl_mock tick")
 
     async def _open_ports(self) -> None:

@@ -22,8 +22,12 @@ if TYPE_CHECKING:
 
 #: global frames of mission items (x, y = lat, lon * 1e7 in MISSION_ITEM_INT, whichever name)
 _GLOBAL_FRAMES = (
-    M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-    M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
+    M.MAV_FRAME_GLOBAL,
+    M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    M.MAV_FRAME_GLOBAL_INT,
+    M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
 )
 _AMSL_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
 
@@ -44,8 +48,7 @@ def on_new_mission(v: Vehicle) -> None:
     if v.mode.behaviour == MISSION:
         v._enter(v.flavour.mode(v.flavour.hold_mode))
     v.mission_seq = 0
-    v.mission_state = (M.MISSION_STATE_NOT_STARTED if v.mission.items
-                       else M.MISSION_STATE_NO_MISSION)
+    v.mission_state = M.MISSION_STATE_NOT_STARTED if v.mission.items else M.MISSION_STATE_NO_MISSION
 
 
 def _item_local(v: Vehicle, item: Any) -> tuple[float | None, float | None, float | None]:

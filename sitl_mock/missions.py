@@ -33,13 +33,25 @@ class Item:
 
     def message(self, target: Src) -> M.MAVLink_mission_item_int_message:
         return M.MAVLink_mission_item_int_message(
-            target[0], target[1], self.seq, self.frame, self.command, self.current,
-            self.autocontinue, *self.params, self.x, self.y, self.z, MISSION,
+            target[0],
+            target[1],
+            self.seq,
+            self.frame,
+            self.command,
+            self.current,
+            self.autocontinue,
+            *self.params,
+            self.x,
+            self.y,
+            self.z,
+            MISSION,
         )
 
 
 _FLOAT_FRAMES_SCALED = (
-    M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    M.MAV_FRAME_GLOBAL,
+    M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
 )
 
 
@@ -138,8 +150,9 @@ class MissionProtocol:
         up = self._up
         assert up is not None
         partner = up["partner"]
-        self._send(M.MAVLink_mission_request_int_message(partner[0], partner[1],
-                                                         len(up["items"]), MISSION))
+        self._send(
+            M.MAVLink_mission_request_int_message(partner[0], partner[1], len(up["items"]), MISSION)
+        )
         up["deadline"] = t_s + self.params.retry_s
 
     def _item(self, msg: M.MAVLink_message, src: Src, t_s: float) -> None:

@@ -32,19 +32,29 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: 0.0,
 }
 EKF_GOOD = (
-    M.EKF_ATTITUDE | M.EKF_VELOCITY_HORIZ | M.EKF_VELOCITY_VERT | M.EKF_POS_HORIZ_REL
-    | M.EKF_POS_HORIZ_ABS | M.EKF_POS_VERT_ABS | M.EKF_PRED_POS_HORIZ_REL | M.EKF_PRED_POS_HORIZ_ABS
+    M.EKF_ATTITUDE
+    | M.EKF_VELOCITY_HORIZ
+    | M.EKF_VELOCITY_VERT
+    | M.EKF_POS_HORIZ_REL
+    | M.EKF_POS_HORIZ_ABS
+    | M.EKF_POS_VERT_ABS
+    | M.EKF_PRED_POS_HORIZ_REL
+    | M.EKF_PRED_POS_HORIZ_ABS
 )
 EKF_ALIGNING = M.EKF_ATTITUDE | M.EKF_VELOCITY_VERT | M.EKF_CONST_POS_MODE
 
 _S = M  # sensor bits
 SENSORS_BASE = (
-    _S.MAV_SYS_STATUS_SENSOR_3D_GYRO | _S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-    | _S.MAV_SYS_STATUS_SENSOR_3D_MAG | _S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    _S.MAV_SYS_STATUS_SENSOR_3D_GYRO
+    | _S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+    | _S.MAV_SYS_STATUS_SENSOR_3D_MAG
+    | _S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
     | _S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
     | _S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-    | _S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | _S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-    | _S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | _S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    | _S.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+    | _S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+    | _S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    | _S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
     | _S.MAV_SYS_STATUS_SENSOR_BATTERY
 )
 SENSOR_GPS = _S.MAV_SYS_STATUS_SENSOR_GPS
@@ -136,8 +146,22 @@ class Telemetry:
             health |= PREARM
         mv = v.battery_voltage_mv()
         return M.MAVLink_sys_status_message(
-            present, present, health, 200, mv, 1000 if v.in_air else 100,
-            int(round(v.battery_fraction * 100)), 0, 0, 0, 0, 0, 0, 0, 0, 0,
+            present,
+            present,
+            health,
+            200,
+            mv,
+            1000 if v.in_air else 100,
+            int(round(v.battery_fraction * 100)),
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
         )
 
     def battery_status(self) -> M.MAVLink_message:
@@ -146,9 +170,20 @@ class Telemetry:
         voltages = [cell] * _CELLS_V + [_UINT16_NONE] * 6
         charge = v.battery_charge_state()
         return M.MAVLink_battery_status_message(
-            0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 2500, voltages,
-            1000 if v.in_air else 100, -1, -1, int(round(v.battery_fraction * 100)),
-            int(v.battery_time_remaining_s()), charge, [0, 0, 0, 0], 0, 0,
+            0,
+            M.MAV_BATTERY_FUNCTION_ALL,
+            M.MAV_BATTERY_TYPE_LIPO,
+            2500,
+            voltages,
+            1000 if v.in_air else 100,
+            -1,
+            -1,
+            int(round(v.battery_fraction * 100)),
+            int(v.battery_time_remaining_s()),
+            charge,
+            [0, 0, 0, 0],
+            0,
+            0,
         )
 
     def attitude(self) -> M.MAVLink_message:
@@ -187,9 +222,16 @@ class Telemetry:
         lat, lon, alt = v.global_position()
         ok = v.gps_available
         return M.MAVLink_gps_raw_int_message(
-            int(v.time_boot_s * 1e6), M.GPS_FIX_TYPE_3D_FIX if ok else M.GPS_FIX_TYPE_NO_FIX,
-            int(lat * 1e7) if ok else 0, int(lon * 1e7) if ok else 0, int(alt * 1000) if ok else 0,
-            80, 120, int(math.hypot(v.vn, v.ve) * 100), _UINT16_NONE, 12 if ok else 0,
+            int(v.time_boot_s * 1e6),
+            M.GPS_FIX_TYPE_3D_FIX if ok else M.GPS_FIX_TYPE_NO_FIX,
+            int(lat * 1e7) if ok else 0,
+            int(lon * 1e7) if ok else 0,
+            int(alt * 1000) if ok else 0,
+            80,
+            120,
+            int(math.hypot(v.vn, v.ve) * 100),
+            _UINT16_NONE,
+            12 if ok else 0,
         )
 
     def extended_sys_state(self) -> M.MAVLink_message:
@@ -217,8 +259,17 @@ class Telemetry:
         v = self.v
         lat, lon, alt = v.home_global()
         return M.MAVLink_home_position_message(
-            int(lat * 1e7), int(lon * 1e7), int(alt * 1000), 0.0, 0.0, 0.0,
-            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(v.time_boot_s * 1e6),
+            int(lat * 1e7),
+            int(lon * 1e7),
+            int(alt * 1000),
+            0.0,
+            0.0,
+            0.0,
+            [1.0, 0.0, 0.0, 0.0],
+            0.0,
+            0.0,
+            0.0,
+            int(v.time_boot_s * 1e6),
         )
 
     def ekf_status(self) -> M.MAVLink_message:
@@ -231,7 +282,16 @@ class Telemetry:
         v = self.v
         sysid = v.sysid
         return M.MAVLink_autopilot_version_message(
-            v.flavour.capabilities, v.flavour.sw_version,
-            0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0x1209, 0x5741, 0x5357_0000 + sysid,
+            v.flavour.capabilities,
+            v.flavour.sw_version,
+            0,
+            0,
+            0,
+            [0] * 8,
+            [0] * 8,
+            [0] * 8,
+            0x1209,
+            0x5741,
+            0x5357_0000 + sysid,
             list((0x5357_0000 + sysid).to_bytes(18, "little")),
         )

@@ -60,7 +60,11 @@ class Vehicle:
     """
 
     def __init__(
-        self, sysid: int, start_cell: Cell, flavour: Flavour, env: VehicleEnv,
+        self,
+        sysid: int,
+        start_cell: Cell,
+        flavour: Flavour,
+        env: VehicleEnv,
         send_raw: Callable[[bytes], None],
     ) -> None:
         self.sysid = sysid
@@ -155,7 +159,8 @@ class Vehicle:
         """Set the remaining charge (0..1); levels above it may trigger again later."""
         self.battery_fraction = max(0.0, min(1.0, float(fraction)))
         self._battery_fired = {
-            b.level for b in self.flavour.battery
+            b.level
+            for b in self.flavour.battery
             if b.level in self._battery_fired
             and self.battery_fraction <= self.params[b.threshold_param]
         }

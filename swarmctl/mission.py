@@ -145,8 +145,19 @@ class Mission:
 
 # --- schema -------------------------------------------------------------------------------
 
-_TOP_KEYS = ("name", "description", "world", "fleet", "network", "sensor", "flight", "battery",
-             "planner", "limits", "signing")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "world",
+    "fleet",
+    "network",
+    "sensor",
+    "flight",
+    "battery",
+    "planner",
+    "limits",
+    "signing",
+)
 _WORLD_KEYS = ("map", "generate", "cell_size_m", "victims", "hazards", "origin", "gps_denied")
 _FLEET_KEYS = ("id", "start", "connect", "sysid")
 _SENSOR_KEYS = ("range_cells", "sectors", "angle_offset_deg", "min_distance_cm")
@@ -158,8 +169,7 @@ _ORIGIN_KEYS = tuple(f.name for f in dataclasses.fields(GeoOrigin))
 _SIGNING_KEYS = tuple(f.name for f in dataclasses.fields(SigningSpec))
 _HAZARD_KEYS = {
     "fire": ("kind", "cell", "start_s", "spread_cells_per_min", "max_radius_cells"),
-    "smoke": ("kind", "cell", "start_s", "spread_cells_per_min", "max_radius_cells",
-              "range_scale"),
+    "smoke": ("kind", "cell", "start_s", "spread_cells_per_min", "max_radius_cells", "range_scale"),
     "collapse": ("kind", "cells", "at_s"),
 }
 
@@ -218,8 +228,9 @@ def _child(node: yaml.Node | None, part: str | int) -> yaml.Node | None:
     return None
 
 
-def _unknown(doc: _Doc, path: KeyPath, name: object, valid: Sequence[str],
-             what: str = "key") -> NoReturn:
+def _unknown(
+    doc: _Doc, path: KeyPath, name: object, valid: Sequence[str], what: str = "key"
+) -> NoReturn:
     """Fail on an unknown key (or kind), suggesting the closest valid one."""
     close = difflib.get_close_matches(str(name), list(valid), n=1)
     hint = f"did you mean '{close[0]}'?" if close else f"valid: {', '.join(valid)}"
@@ -235,8 +246,9 @@ def _reject_duplicate_keys(doc: _Doc, node: yaml.Node | None, path: KeyPath) -> 
             key = str(key_node.value)
             if key in seen:
                 line = key_node.start_mark.line + 1
-                raise MissionError(f"{doc.source}:{line}",
-                                   f"{_format_path(path + (key,))}: duplicate key")
+                raise MissionError(
+                    f"{doc.source}:{line}", f"{_format_path(path + (key,))}: duplicate key"
+                )
             seen.add(key)
             _reject_duplicate_keys(doc, value_node, path + (key,))
     elif isinstance(node, yaml.SequenceNode):
@@ -248,8 +260,9 @@ def _type_name(value: object) -> str:
     return "null" if value is None else type(value).__name__
 
 
-def _mapping(doc: _Doc, value: object, path: KeyPath, keys: Sequence[str],
-             required: Sequence[str] = ()) -> dict[str, Any]:
+def _mapping(
+    doc: _Doc, value: object, path: KeyPath, keys: Sequence[str], required: Sequence[str] = ()
+) -> dict[str, Any]:
     """``value`` as a mapping with only ``keys`` (suggesting the closest one) and ``required``."""
     if value is None:
         value = {}
@@ -264,8 +277,9 @@ def _mapping(doc: _Doc, value: object, path: KeyPath, keys: Sequence[str],
     return value
 
 
-def _number(doc: _Doc, value: object, path: KeyPath, *, positive: bool = False,
-            non_negative: bool = False) -> float:
+def _number(
+    doc: _Doc, value: object, path: KeyPath, *, positive: bool = False, non_negative: bool = False
+) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         doc.fail(path, f"expected a number, got {_type_name(value)} {value!r}")
     if not np.isfinite(value):
@@ -284,8 +298,9 @@ def _fraction(doc: _Doc, value: object, path: KeyPath, *, include_one: bool) -> 
     return v
 
 
-def _integer(doc: _Doc, value: object, path: KeyPath, lo: int | None = None,
-             hi: int | None = None) -> int:
+def _integer(
+    doc: _Doc, value: object, path: KeyPath, lo: int | None = None, hi: int | None = None
+) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         doc.fail(path, f"expected an integer, got {_type_name(value)} {value!r}")
     if (lo is not None and value < lo) or (hi is not None and value > hi):
@@ -324,11 +339,15 @@ def _list(doc: _Doc, value: object, path: KeyPath) -> list[Any]:
     return value
 
 
-def _cell(doc: _Doc, value: object, path: KeyPath, blocked: np.ndarray, *,
-          free: bool = True) -> Cell:
+def _cell(
+    doc: _Doc, value: object, path: KeyPath, blocked: np.ndarray, *, free: bool = True
+) -> Cell:
     """A ``[row, col]`` inside the map and (if ``free``) not on a wall."""
-    if (not isinstance(value, list) or len(value) != 2
-            or any(isinstance(v, bool) or not isinstance(v, int) for v in value)):
+    if (
+        not isinstance(value, list)
+        or len(value) != 2
+        or any(isinstance(v, bool) or not isinstance(v, int) for v in value)
+    ):
         doc.fail(path, f"expected a cell [row, col] of two integers, got {value!r}")
     cell = (int(value[0]), int(value[1]))
     rows, cols = blocked.shape
@@ -393,15 +412,17 @@ def _hazard(doc: _Doc, value: object, path: KeyPath, walls: np.ndarray) -> Hazar
         if not cells:
             doc.fail(path + ("cells",), "a collapse needs at least one cell")
         return Collapse(
-            cells=tuple(_cell(doc, c, path + ("cells", i), walls, free=False)
-                        for i, c in enumerate(cells)),
+            cells=tuple(
+                _cell(doc, c, path + ("cells", i), walls, free=False) for i, c in enumerate(cells)
+            ),
             at_s=_number(doc, h["at_s"], path + ("at_s",), non_negative=True),
         )
     common = dict(
         cell=_cell(doc, h["cell"], path + ("cell",), walls),
         start_s=_number(doc, h["start_s"], path + ("start_s",), non_negative=True),
-        spread_cells_per_min=_number(doc, h["spread_cells_per_min"],
-                                     path + ("spread_cells_per_min",), non_negative=True),
+        spread_cells_per_min=_number(
+            doc, h["spread_cells_per_min"], path + ("spread_cells_per_min",), non_negative=True
+        ),
         max_radius_cells=_integer(doc, h["max_radius_cells"], path + ("max_radius_cells",), lo=0),
     )
     if kind == "fire":
@@ -421,15 +442,15 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
     for i, item in enumerate(items):
         path: KeyPath = ("fleet", i)
         e = _mapping(doc, item, path, _FLEET_KEYS, required=("id", "start"))
-        uav_id = _string(doc, str(e["id"]) if isinstance(e["id"], int) else e["id"],
-                         path + ("id",))
+        uav_id = _string(doc, str(e["id"]) if isinstance(e["id"], int) else e["id"], path + ("id",))
         if uav_id in ids:
             doc.fail(path + ("id",), f"duplicate id {uav_id!r} (also fleet[{ids[uav_id]}])")
         ids[uav_id] = i
         start = _cell(doc, e["start"], path + ("start",), walls)
         if start in starts:
-            doc.fail(path + ("start",),
-                     f"start {list(start)} already taken by fleet[{starts[start]}]")
+            doc.fail(
+                path + ("start",), f"start {list(start)} already taken by fleet[{starts[start]}]"
+            )
         starts[start] = i
         connect = e.get("connect")
         if connect is not None:
@@ -438,8 +459,9 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
         if sysid is not None:
             sysid = _integer(doc, sysid, path + ("sysid",), lo=1, hi=255)
             if sysid in sysids:
-                doc.fail(path + ("sysid",),
-                         f"duplicate sysid {sysid} (also fleet[{sysids[sysid]}])")
+                doc.fail(
+                    path + ("sysid",), f"duplicate sysid {sysid} (also fleet[{sysids[sysid]}])"
+                )
             sysids[sysid] = i
         fleet.append(FleetEntry(id=uav_id, start=start, connect=connect, sysid=sysid))
     return tuple(fleet)
@@ -449,43 +471,61 @@ def _sensor(doc: _Doc, value: object, cell_size_m: float) -> SensorModel:
     s = _mapping(doc, value, ("sensor",), _SENSOR_KEYS)
     default = SensorModel()
     return SensorModel(
-        range_cells=_number(doc, s.get("range_cells", default.range_cells),
-                            ("sensor", "range_cells"), positive=True),
+        range_cells=_number(
+            doc, s.get("range_cells", default.range_cells), ("sensor", "range_cells"), positive=True
+        ),
         cell_size_m=cell_size_m,
-        sectors=_integer(doc, s.get("sectors", default.sectors), ("sensor", "sectors"),
-                         lo=1, hi=MAX_SECTORS),
-        angle_offset_deg=_number(doc, s.get("angle_offset_deg", default.angle_offset_deg),
-                                 ("sensor", "angle_offset_deg")),
-        min_distance_cm=_integer(doc, s.get("min_distance_cm", default.min_distance_cm),
-                                 ("sensor", "min_distance_cm"), lo=0),
+        sectors=_integer(
+            doc, s.get("sectors", default.sectors), ("sensor", "sectors"), lo=1, hi=MAX_SECTORS
+        ),
+        angle_offset_deg=_number(
+            doc, s.get("angle_offset_deg", default.angle_offset_deg), ("sensor", "angle_offset_deg")
+        ),
+        min_distance_cm=_integer(
+            doc,
+            s.get("min_distance_cm", default.min_distance_cm),
+            ("sensor", "min_distance_cm"),
+            lo=0,
+        ),
     )
 
 
 def _flight(doc: _Doc, value: object, cell_size_m: float) -> FlightSpec:
     f = _mapping(doc, value, ("flight",), _FLIGHT_KEYS)
     d = FlightSpec()
-    spec = FlightSpec(**{
-        k: _number(doc, f.get(k, getattr(d, k)), ("flight", k), positive=True)
-        for k in _FLIGHT_KEYS
-    })
+    spec = FlightSpec(
+        **{
+            k: _number(doc, f.get(k, getattr(d, k)), ("flight", k), positive=True)
+            for k in _FLIGHT_KEYS
+        }
+    )
     if spec.arrival_tolerance_m >= cell_size_m / 2:
-        doc.fail(("flight", "arrival_tolerance_m"),
-                 f"must be below half a cell ({cell_size_m / 2} m), got {spec.arrival_tolerance_m}")
+        doc.fail(
+            ("flight", "arrival_tolerance_m"),
+            f"must be below half a cell ({cell_size_m / 2} m), got {spec.arrival_tolerance_m}",
+        )
     return spec
 
 
 def _battery(doc: _Doc, value: object) -> BatterySpec:
     b = _mapping(doc, value, ("battery",), _BATTERY_KEYS)
     d = BatterySpec()
-    capacity = _number(doc, b.get("capacity_s", d.capacity_s), ("battery", "capacity_s"),
-                       positive=True)
-    low = _fraction(doc, b.get("low_fraction", d.low_fraction), ("battery", "low_fraction"),
-                    include_one=False)
-    critical = _fraction(doc, b.get("critical_fraction", d.critical_fraction),
-                         ("battery", "critical_fraction"), include_one=False)
+    capacity = _number(
+        doc, b.get("capacity_s", d.capacity_s), ("battery", "capacity_s"), positive=True
+    )
+    low = _fraction(
+        doc, b.get("low_fraction", d.low_fraction), ("battery", "low_fraction"), include_one=False
+    )
+    critical = _fraction(
+        doc,
+        b.get("critical_fraction", d.critical_fraction),
+        ("battery", "critical_fraction"),
+        include_one=False,
+    )
     if critical >= low:
-        doc.fail(("battery", "critical_fraction"),
-                 f"must be below low_fraction ({low}), got {critical}")
+        doc.fail(
+            ("battery", "critical_fraction"), f"must be below low_fraction ({low}), got {critical}"
+        )
     return BatterySpec(capacity, low, critical)
 
 
@@ -500,10 +540,12 @@ def _planner(doc: _Doc, value: object, base_dir: Path) -> PlannerSpec:
         algorithm=_string(doc, p.get("algorithm", d.algorithm), ("planner", "algorithm")),
         seed=_integer(doc, p.get("seed", d.seed), ("planner", "seed"), lo=0),
         params=dict(params),
-        qtable_in=None if q_in is None else _path(doc, q_in, ("planner", "qtable_in"), base_dir,
-                                                  must_exist=True),
-        qtable_out=None if q_out is None else _path(doc, q_out, ("planner", "qtable_out"),
-                                                    base_dir, must_exist=False),
+        qtable_in=None
+        if q_in is None
+        else _path(doc, q_in, ("planner", "qtable_in"), base_dir, must_exist=True),
+        qtable_out=None
+        if q_out is None
+        else _path(doc, q_out, ("planner", "qtable_out"), base_dir, must_exist=False),
     )
 
 
@@ -511,10 +553,12 @@ def _limits(doc: _Doc, value: object) -> Limits:
     lim = _mapping(doc, value, ("limits",), _LIMITS_KEYS)
     max_time = lim.get("max_time_s")
     return Limits(
-        max_steps=_integer(doc, lim.get("max_steps", Limits.max_steps), ("limits", "max_steps"),
-                           lo=1),
-        max_time_s=None if max_time is None else _number(doc, max_time, ("limits", "max_time_s"),
-                                                         positive=True),
+        max_steps=_integer(
+            doc, lim.get("max_steps", Limits.max_steps), ("limits", "max_steps"), lo=1
+        ),
+        max_time_s=None
+        if max_time is None
+        else _number(doc, max_time, ("limits", "max_time_s"), positive=True),
     )
 
 
@@ -566,21 +610,27 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     top = _mapping(doc, data, (), _TOP_KEYS, required=("world", "fleet"))
     world_d = _mapping(doc, top["world"], ("world",), _WORLD_KEYS, required=("victims",))
 
-    cell_size_m = _number(doc, world_d.get("cell_size_m", 2.0), ("world", "cell_size_m"),
-                          positive=True)
+    cell_size_m = _number(
+        doc, world_d.get("cell_size_m", 2.0), ("world", "cell_size_m"), positive=True
+    )
     walls = _load_walls(doc, world_d, base_dir)
     fleet = _fleet(doc, top["fleet"], walls)
-    victims = [_cell(doc, v, ("world", "victims", i), walls)
-               for i, v in enumerate(_list(doc, world_d["victims"], ("world", "victims")))]
-    hazards = [_hazard(doc, h, ("world", "hazards", i), walls)
-               for i, h in enumerate(_list(doc, world_d.get("hazards"), ("world", "hazards")))]
+    victims = [
+        _cell(doc, v, ("world", "victims", i), walls)
+        for i, v in enumerate(_list(doc, world_d["victims"], ("world", "victims")))
+    ]
+    hazards = [
+        _hazard(doc, h, ("world", "hazards", i), walls)
+        for i, h in enumerate(_list(doc, world_d.get("hazards"), ("world", "hazards")))
+    ]
     world = World(walls, victims, hazards, cell_size_m=cell_size_m)
     reach = world.reachable([e.start for e in fleet], 0.0)
     seen: dict[Cell, int] = {}
     for i, v in enumerate(victims):
         if v in seen:
-            doc.fail(("world", "victims", i),
-                     f"duplicate victim {list(v)} (also victims[{seen[v]}])")
+            doc.fail(
+                ("world", "victims", i), f"duplicate victim {list(v)} (also victims[{seen[v]}])"
+            )
         seen[v] = i
         if not reach[v]:
             doc.fail(("world", "victims", i), f"victim {list(v)} is unreachable from every start")

@@ -48,8 +48,7 @@ def command(conn, cmd: int, *params: float, attempts: int = 3) -> None:
     name = M.enums["MAV_CMD"][cmd].name
     p = list(params) + [0.0] * (7 - len(params))
     for confirmation in range(attempts):
-        conn.mav.command_long_send(conn.target_system, conn.target_component, cmd,
-                                   confirmation, *p)
+        conn.mav.command_long_send(conn.target_system, conn.target_component, cmd, confirmation, *p)
         try:
             ack = recv(conn, "COMMAND_ACK", 1.5, lambda m: m.command == cmd)
         except Failed:
@@ -89,8 +88,12 @@ def fly(conn, alt_m: float, cell_m: float) -> None:
     print(f"heartbeat from system {conn.target_system}", flush=True)
 
     ekf_ok = M.EKF_POS_HORIZ_ABS
-    recv(conn, "EKF_STATUS_REPORT", 60.0,
-         lambda m: m.flags & ekf_ok and not m.flags & M.EKF_CONST_POS_MODE)
+    recv(
+        conn,
+        "EKF_STATUS_REPORT",
+        60.0,
+        lambda m: m.flags & ekf_ok and not m.flags & M.EKF_CONST_POS_MODE,
+    )
     print("EKF has a position", flush=True)
 
     guided = conn.mode_mapping()["GUIDED"]
@@ -108,8 +111,20 @@ def fly(conn, alt_m: float, cell_m: float) -> None:
     deadline = time.monotonic() + 20.0
     while True:
         conn.mav.set_position_target_local_ned_send(
-            0, conn.target_system, conn.target_component, M.MAV_FRAME_LOCAL_NED,
-            POSITION_ONLY, *target, 0, 0, 0, 0, 0, 0, 0, 0,
+            0,
+            conn.target_system,
+            conn.target_component,
+            M.MAV_FRAME_LOCAL_NED,
+            POSITION_ONLY,
+            *target,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
+            0,
         )
         p = position(conn)
         if math.dist((p.x, p.y, p.z), target) < 0.3:
@@ -119,19 +134,33 @@ def fly(conn, alt_m: float, cell_m: float) -> None:
         time.sleep(0.2)
     print(f"one cell east: north {p.x:.2f} m, east {p.y:.2f} m", flush=True)
 
-    scan = recv(conn, "OBSTACLE_DISTANCE", 5.0,
-                lambda m: m.get_srcComponent() == PERCEPTION_COMPONENT
-                and m.get_srcSystem() == conn.target_system)
+    scan = recv(
+        conn,
+        "OBSTACLE_DISTANCE",
+        5.0,
+        lambda m: (
+            m.get_srcComponent() == PERCEPTION_COMPONENT and m.get_srcSystem() == conn.target_system
+        ),
+    )
     sectors = round(360 / scan.increment_f)
     hits = [d for d in scan.distances[:sectors] if d <= scan.max_distance]
     nearest = f"nearest {min(hits)} cm" if hits else "nothing in range"
-    print(f"OBSTACLE_DISTANCE from component {PERCEPTION_COMPONENT}: {sectors} sectors, "
-          f"range {scan.max_distance} cm, {nearest}", flush=True)
+    print(
+        f"OBSTACLE_DISTANCE from component {PERCEPTION_COMPONENT}: {sectors} sectors, "
+        f"range {scan.max_distance} cm, {nearest}",
+        flush=True,
+    )
 
     command(conn, M.MAV_CMD_NAV_LAND)
-    recv(conn, "HEARTBEAT", 30.0,
-         lambda m: m.get_srcComponent() == conn.target_component
-         and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+    recv(
+        conn,
+        "HEARTBEAT",
+        30.0,
+        lambda m: (
+            m.get_srcComponent() == conn.target_component
+            and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+        ),
+    )
     print("landed and disarmed", flush=True)
 
 

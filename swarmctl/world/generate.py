@@ -41,13 +41,20 @@ class MazeParams:
 
     def __post_init__(self) -> None:
         _check_ints(self)
-        _require(self.corridor_cells >= 1 and self.wall_cells >= 1,
-                 "corridor_cells and wall_cells must be >= 1")
+        _require(
+            self.corridor_cells >= 1 and self.wall_cells >= 1,
+            "corridor_cells and wall_cells must be >= 1",
+        )
         pitch = self.corridor_cells + self.wall_cells
-        _require(min(self.rows, self.cols) >= self.wall_cells + 2 * pitch,
-                 f"rows and cols must be >= {self.wall_cells + 2 * pitch} for these widths")
-        _require_fraction(loop_fraction=self.loop_fraction, dead_end_bias=self.dead_end_bias,
-                          narrow_fraction=self.narrow_fraction)
+        _require(
+            min(self.rows, self.cols) >= self.wall_cells + 2 * pitch,
+            f"rows and cols must be >= {self.wall_cells + 2 * pitch} for these widths",
+        )
+        _require_fraction(
+            loop_fraction=self.loop_fraction,
+            dead_end_bias=self.dead_end_bias,
+            narrow_fraction=self.narrow_fraction,
+        )
 
 
 @dataclass(frozen=True)
@@ -75,12 +82,15 @@ class RoadmapParams:
     def __post_init__(self) -> None:
         _check_ints(self)
         _require(self.street_cells >= 1, "street_cells must be >= 1")
-        _require(1 <= self.block_min_cells <= self.block_max_cells,
-                 "need 1 <= block_min_cells <= block_max_cells")
+        _require(
+            1 <= self.block_min_cells <= self.block_max_cells,
+            "need 1 <= block_min_cells <= block_max_cells",
+        )
         least = 2 + 2 * self.street_cells + self.block_min_cells
         _require(min(self.rows, self.cols) >= least, f"rows and cols must be >= {least}")
-        _require_fraction(closed_fraction=self.closed_fraction,
-                          courtyard_fraction=self.courtyard_fraction)
+        _require_fraction(
+            closed_fraction=self.closed_fraction, courtyard_fraction=self.courtyard_fraction
+        )
 
 
 @dataclass(frozen=True)
@@ -114,13 +124,19 @@ class TunnelParams:
     def __post_init__(self) -> None:
         _check_ints(self)
         _require(self.bore_cells >= 1 and self.pillar_cells >= 1, "bore and pillar must be >= 1")
-        _require(self.cross_cells >= 1 and self.cross_every_cells > self.cross_cells,
-                 "need 1 <= cross_cells < cross_every_cells")
+        _require(
+            self.cross_cells >= 1 and self.cross_every_cells > self.cross_cells,
+            "need 1 <= cross_cells < cross_every_cells",
+        )
         _require(self.portal_cells >= 1, "portal_cells must be >= 1")
-        _require(self.length_cells >= 2 * self.portal_cells + self.cross_every_cells + 2,
-                 "length_cells too short for the portals and one cross-passage spacing")
-        _require(self.vehicles >= 0 and self.vehicle_length_cells >= 2,
-                 "vehicles must be >= 0 and vehicle_length_cells >= 2")
+        _require(
+            self.length_cells >= 2 * self.portal_cells + self.cross_every_cells + 2,
+            "length_cells too short for the portals and one cross-passage spacing",
+        )
+        _require(
+            self.vehicles >= 0 and self.vehicle_length_cells >= 2,
+            "vehicles must be >= 0 and vehicle_length_cells >= 2",
+        )
 
     @property
     def rows(self) -> int:
@@ -183,8 +199,11 @@ def _maze(p: MazeParams, rng: np.random.Generator) -> np.ndarray:
     while active:
         idx = int(rng.integers(len(active))) if rng.random() < p.dead_end_bias else len(active) - 1
         i, j = active[idx]
-        options = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                   if 0 <= i + di < n_r and 0 <= j + dj < n_c and not visited[i + di, j + dj]]
+        options = [
+            (i + di, j + dj)
+            for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+            if 0 <= i + di < n_r and 0 <= j + dj < n_c and not visited[i + di, j + dj]
+        ]
         if not options:
             active.pop(idx)
             continue
@@ -194,9 +213,13 @@ def _maze(p: MazeParams, rng: np.random.Generator) -> np.ndarray:
         visited[nxt] = True
         active.append(nxt)
 
-    closed = [((i, j), (i + di, j + dj)) for i in range(n_r) for j in range(n_c)
-              for di, dj in ((1, 0), (0, 1))
-              if i + di < n_r and j + dj < n_c and ((i, j), (i + di, j + dj)) not in opened]
+    closed = [
+        ((i, j), (i + di, j + dj))
+        for i in range(n_r)
+        for j in range(n_c)
+        for di, dj in ((1, 0), (0, 1))
+        if i + di < n_r and j + dj < n_c and ((i, j), (i + di, j + dj)) not in opened
+    ]
     n_loops = round(p.loop_fraction * len(closed))
     for k in rng.permutation(len(closed))[:n_loops]:
         carve(*closed[int(k)])
@@ -206,8 +229,9 @@ def _maze(p: MazeParams, rng: np.random.Generator) -> np.ndarray:
 # --- road map -----------------------------------------------------------------------------
 
 
-def _street_bands(length: int, street: int, lo: int, hi: int,
-                  rng: np.random.Generator) -> list[tuple[int, int]]:
+def _street_bands(
+    length: int, street: int, lo: int, hi: int, rng: np.random.Generator
+) -> list[tuple[int, int]]:
     """Street intervals ``[start, end)`` along one axis: a street at each edge (inside the
     border) and blocks of ``lo..hi`` cells between (the last one up to ``hi + lo + street``)."""
     bands = [(1, 1 + street)]
@@ -374,8 +398,9 @@ def generate(kind: str, seed: int, **params: object) -> np.ndarray:
     params_cls, build = _KINDS[kind]
     unknown = sorted(set(params) - set(param_names(kind)))
     if unknown:
-        raise ValueError(f"unknown {kind} parameter {unknown[0]!r} "
-                         f"(valid: {', '.join(param_names(kind))})")
+        raise ValueError(
+            f"unknown {kind} parameter {unknown[0]!r} (valid: {', '.join(param_names(kind))})"
+        )
     p = params_cls(**params)
     blocked = build(p, np.random.default_rng(seed))
     blocked[0, :] = blocked[-1, :] = True

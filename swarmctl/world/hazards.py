@@ -101,8 +101,9 @@ class HazardSchedule:
         self.hazards: tuple[Hazard, ...] = tuple(hazards)
         walls = np.asarray(walls, dtype=bool)
         self._fires = [_Spread(walls, h) for h in self.hazards if isinstance(h, Fire)]
-        self._smokes = [(_Spread(walls, h), h.range_scale) for h in self.hazards
-                        if isinstance(h, Smoke)]
+        self._smokes = [
+            (_Spread(walls, h), h.range_scale) for h in self.hazards if isinstance(h, Smoke)
+        ]
         self._collapses = [h for h in self.hazards if isinstance(h, Collapse)]
         for h in self._collapses:
             for cell in h.cells:

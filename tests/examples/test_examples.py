@@ -23,10 +23,10 @@ EXAMPLE_TIMEOUT_S = 45
 @pytest.fixture
 def mock_process(request: pytest.FixtureRequest) -> Iterator[list[str]]:
     """A ``sitl-mock`` subprocess (args from the test's parameter); yields its endpoints."""
-    args = [sys.executable, "-m", "sitl_mock", "--base-port", "0", "--speedup", "4",
-            *request.param]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=ROOT)
+    args = [sys.executable, "-m", "sitl_mock", "--base-port", "0", "--speedup", "4", *request.param]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+    )
     try:
         first = proc.stdout.readline().split()  # "sysid 1 FLAVOUR udpin:127.0.0.1:PORT"
         assert first[:2] == ["sysid", "1"], proc.stderr.read()
@@ -39,7 +39,10 @@ def mock_process(request: pytest.FixtureRequest) -> Iterator[list[str]]:
 def _run(example: str, connect: str) -> str:
     result = subprocess.run(
         [sys.executable, str(EXAMPLES / example), "--connect", connect],
-        capture_output=True, text=True, timeout=EXAMPLE_TIMEOUT_S, cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=EXAMPLE_TIMEOUT_S,
+        cwd=ROOT,
     )
     assert result.returncode == 0, result.stderr
     return result.stdout

@@ -15,9 +15,17 @@ FILES = sorted([*MISSIONS.glob("*.yaml"), *MISSIONS.glob("paper/*.yaml")])  # fa
 
 def test_all_bundled_missions_are_found():
     names = {p.relative_to(MISSIONS).as_posix() for p in FILES}
-    assert {"quickstart.yaml", "tunnel-fire.yaml", "tunnel-collapse.yaml",
-            "paper/maze-1.yaml", "paper/maze-2.yaml", "paper/maze-3.yaml",
-            "paper/road-1.yaml", "paper/road-2.yaml", "paper/road-3.yaml"} <= names
+    assert {
+        "quickstart.yaml",
+        "tunnel-fire.yaml",
+        "tunnel-collapse.yaml",
+        "paper/maze-1.yaml",
+        "paper/maze-2.yaml",
+        "paper/maze-3.yaml",
+        "paper/road-1.yaml",
+        "paper/road-2.yaml",
+        "paper/road-3.yaml",
+    } <= names
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
@@ -40,8 +48,10 @@ def test_committed_maps_are_the_output_of_make_maps(tmp_path):
     assert module.main(["--check"]) == 0
 
 
-@pytest.mark.parametrize(("name", "agents"), [("maze-1", 1), ("maze-2", 1), ("maze-3", 1),
-                                              ("road-1", 4), ("road-2", 4), ("road-3", 2)])
+@pytest.mark.parametrize(
+    ("name", "agents"),
+    [("maze-1", 1), ("maze-2", 1), ("maze-3", 1), ("road-1", 4), ("road-2", 4), ("road-3", 2)],
+)
 def test_paper_missions_have_the_papers_fleets_and_sizes(name, agents):
     m = load_mission(MISSIONS / "paper" / f"{name}.yaml")
     free = int((~m.world.blocked).sum())

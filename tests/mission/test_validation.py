@@ -76,7 +76,8 @@ def test_defaults_fill_everything_optional(base_dir):
 
 def test_step_duration_follows_cell_size_and_speed(base_dir):
     text = BASE.replace("cell_size_m: 2.0", "cell_size_m: 3.0").replace(
-        "speed_mps: 2.0", "speed_mps: 1.5")
+        "speed_mps: 2.0", "speed_mps: 1.5"
+    )
     m = load(text, base_dir)
     assert m.step_duration_s == 2.0 and m.battery_steps == 900
 
@@ -129,62 +130,142 @@ def test_load_mission_resolves_the_map_next_to_the_file(base_dir):
     ("old", "new", "needle", "words"),
     [
         ("limits:", "limit:", "limit:", "limit: unknown key 'limit' (did you mean 'limits'?)"),
-        ("{id: uav1, start", "{id: uav1, strat", "uav1", "fleet[0].strat: unknown key 'strat' "
-         "(did you mean 'start'?)"),
+        (
+            "{id: uav1, start",
+            "{id: uav1, strat",
+            "uav1",
+            "fleet[0].strat: unknown key 'strat' (did you mean 'start'?)",
+        ),
         ("sectors: 72", "sectors: many", "sectors", "sensor.sectors: expected an integer, got str"),
-        ("range_cells: 1,", "range_cells: far,", "range_cells", "sensor.range_cells: expected a "
-         "number"),
+        (
+            "range_cells: 1,",
+            "range_cells: far,",
+            "range_cells",
+            "sensor.range_cells: expected a number",
+        ),
         ("cell_size_m: 2.0", "cell_size_m: 0", "cell_size_m", "world.cell_size_m: must be > 0"),
         ("speed_mps: 2.0", "speed_mps: -1", "speed_mps", "flight.speed_mps: must be > 0"),
         ("max_steps: 5000", "max_steps: 0", "max_steps", "limits.max_steps: must be >= 1"),
-        ("start: [1, 2]", "start: [9, 2]", "uav2", "fleet[1].start: cell [9, 2] is outside the "
-         "6x10 map"),
+        (
+            "start: [1, 2]",
+            "start: [9, 2]",
+            "uav2",
+            "fleet[1].start: cell [9, 2] is outside the 6x10 map",
+        ),
         ("start: [1, 2]", "start: [1, 2, 3]", "uav2", "fleet[1].start: expected a cell"),
         ("start: [1, 2]", "start: [3, 5]", "uav2", "fleet[1].start: cell [3, 5] is on a wall"),
-        ("[[1, 8], [3, 3]]", "[[1, 8], [0, 3]]", "victims", "world.victims[1]: cell [0, 3] is on "
-         "a wall"),
-        ("[[1, 8], [3, 3]]", "[[1, 8], [4, 8]]", "victims", "world.victims[1]: victim [4, 8] is "
-         "unreachable from every start"),
+        (
+            "[[1, 8], [3, 3]]",
+            "[[1, 8], [0, 3]]",
+            "victims",
+            "world.victims[1]: cell [0, 3] is on a wall",
+        ),
+        (
+            "[[1, 8], [3, 3]]",
+            "[[1, 8], [4, 8]]",
+            "victims",
+            "world.victims[1]: victim [4, 8] is unreachable from every start",
+        ),
         ("[[1, 8], [3, 3]]", "[[1, 8], [1, 8]]", "victims", "world.victims[1]: duplicate victim"),
-        ("start: [1, 2]", "start: [1, 1]", "uav2", "fleet[1].start: start [1, 1] already taken "
-         "by fleet[0]"),
+        (
+            "start: [1, 2]",
+            "start: [1, 1]",
+            "uav2",
+            "fleet[1].start: start [1, 1] already taken by fleet[0]",
+        ),
         ("{id: uav2", "{id: uav1", "start: [1, 2]", "fleet[1].id: duplicate id 'uav1'"),
         ("sysid: 2", "sysid: 0", "sysid", "fleet[1].sysid: must be in 1..255, got 0"),
         ("sysid: 2", "sysid: 256", "sysid", "fleet[1].sysid: must be in 1..255, got 256"),
         ("sysid: 2", "sysid: two", "sysid", "fleet[1].sysid: expected an integer"),
-        ("critical_fraction: 0.10", "critical_fraction: 0.3", "critical_fraction",
-         "battery.critical_fraction: must be below low_fraction"),
-        ("arrival_tolerance_m: 0.3", "arrival_tolerance_m: 1.5", "arrival_tolerance_m",
-         "flight.arrival_tolerance_m: must be below half a cell"),
+        (
+            "critical_fraction: 0.10",
+            "critical_fraction: 0.3",
+            "critical_fraction",
+            "battery.critical_fraction: must be below low_fraction",
+        ),
+        (
+            "arrival_tolerance_m: 0.3",
+            "arrival_tolerance_m: 1.5",
+            "arrival_tolerance_m",
+            "flight.arrival_tolerance_m: must be below half a cell",
+        ),
         ("seed: 0,", "seed: -1,", "seed", "planner.seed: must be >= 0"),
         ("params: {}", "params: [1]", "params", "planner.params: expected a mapping"),
         ("name: test", "name: test\nnetwork: 5", "network", "network: expected a non-empty string"),
-        ("name: test", "name: test\nnetwork: 'udpin:0.0.0.0'", "network",
-         "network: bad MAVLink endpoint"),
-        ("{id: uav1, start: [1, 1]}", "{id: uav1, start: [1, 1], connect: 'pigeon:14540'}",
-         "uav1", "fleet[0].connect: bad MAVLink endpoint"),
-        ("hazards: []", "hazards: [{kind: flood, cell: [1, 1]}]", "hazards",
-         "world.hazards[0].kind: unknown hazard kind 'flood'"),
-        ("hazards: []", "hazards: [{kind: fir, cell: [1, 1]}]", "hazards",
-         "(did you mean 'fire'?)"),
-        ("hazards: []", "hazards:\n    - {kind: fire, cell: [1, 1], start_s: 0}", "kind: fire",
-         "world.hazards[0]: missing required key 'spread_cells_per_min'"),
-        ("hazards: []", "hazards:\n    - {kind: smoke, cell: [1, 1], start_s: 0, "
-         "spread_cells_per_min: 1, max_radius_cells: 2, range_scale: 1.5}", "kind: smoke",
-         "world.hazards[0].range_scale: must be in (0, 1]"),
-        ("hazards: []", "hazards:\n    - {kind: fire, cell: [3, 5], start_s: 0, "
-         "spread_cells_per_min: 1, max_radius_cells: 2}", "kind: fire",
-         "world.hazards[0].cell: cell [3, 5] is on a wall"),
-        ("hazards: []", "hazards:\n    - {kind: collapse, cells: [[1, 4], [7, 4]], at_s: 5}",
-         "kind: collapse", "world.hazards[0].cells[1]: cell [7, 4] is outside"),
-        ("hazards: []", "hazards:\n    - {kind: collapse, cells: [[1, 4]], at_s: -5}",
-         "kind: collapse", "world.hazards[0].at_s: must be >= 0"),
-        ("hazards: []", "gps_denied: yes please", "gps_denied",
-         "world.gps_denied: expected true or false"),
-        ("hazards: []", "origin: {lat_deg: 95, lon_deg: 8, alt_m: 0}", "origin",
-         "world.origin.lat_deg: must be in -90..90"),
-        ("limits: {max_steps: 5000}", "signing: {key_file: nope.key}", "signing",
-         "signing.key_file: file not found"),
+        (
+            "name: test",
+            "name: test\nnetwork: 'udpin:0.0.0.0'",
+            "network",
+            "network: bad MAVLink endpoint",
+        ),
+        (
+            "{id: uav1, start: [1, 1]}",
+            "{id: uav1, start: [1, 1], connect: 'pigeon:14540'}",
+            "uav1",
+            "fleet[0].connect: bad MAVLink endpoint",
+        ),
+        (
+            "hazards: []",
+            "hazards: [{kind: flood, cell: [1, 1]}]",
+            "hazards",
+            "world.hazards[0].kind: unknown hazard kind 'flood'",
+        ),
+        (
+            "hazards: []",
+            "hazards: [{kind: fir, cell: [1, 1]}]",
+            "hazards",
+            "(did you mean 'fire'?)",
+        ),
+        (
+            "hazards: []",
+            "hazards:\n    - {kind: fire, cell: [1, 1], start_s: 0}",
+            "kind: fire",
+            "world.hazards[0]: missing required key 'spread_cells_per_min'",
+        ),
+        (
+            "hazards: []",
+            "hazards:\n    - {kind: smoke, cell: [1, 1], start_s: 0, "
+            "spread_cells_per_min: 1, max_radius_cells: 2, range_scale: 1.5}",
+            "kind: smoke",
+            "world.hazards[0].range_scale: must be in (0, 1]",
+        ),
+        (
+            "hazards: []",
+            "hazards:\n    - {kind: fire, cell: [3, 5], start_s: 0, "
+            "spread_cells_per_min: 1, max_radius_cells: 2}",
+            "kind: fire",
+            "world.hazards[0].cell: cell [3, 5] is on a wall",
+        ),
+        (
+            "hazards: []",
+            "hazards:\n    - {kind: collapse, cells: [[1, 4], [7, 4]], at_s: 5}",
+            "kind: collapse",
+            "world.hazards[0].cells[1]: cell [7, 4] is outside",
+        ),
+        (
+            "hazards: []",
+            "hazards:\n    - {kind: collapse, cells: [[1, 4]], at_s: -5}",
+            "kind: collapse",
+            "world.hazards[0].at_s: must be >= 0",
+        ),
+        (
+            "hazards: []",
+            "gps_denied: yes please",
+            "gps_denied",
+            "world.gps_denied: expected true or false",
+        ),
+        (
+            "hazards: []",
+            "origin: {lat_deg: 95, lon_deg: 8, alt_m: 0}",
+            "origin",
+            "world.origin.lat_deg: must be in -90..90",
+        ),
+        (
+            "limits: {max_steps: 5000}",
+            "signing: {key_file: nope.key}",
+            "signing",
+            "signing.key_file: file not found",
+        ),
         ("params: {}", "qtable_in: missing.npz", "qtable_in", "planner.qtable_in: file not found"),
     ],
 )
@@ -225,10 +306,14 @@ def test_a_map_that_fails_to_load_names_both_files(base_dir):
     ("spec", "words"),
     [
         ("{kind: maze}", "world.generate: missing required key 'seed'"),
-        ("{kind: maz, seed: 1}", "world.generate.kind: unknown map kind 'maz' (did you mean "
-         "'maze'?)"),
-        ("{kind: maze, seed: 1, colums: 40}", "world.generate.colums: unknown key 'colums' "
-         "(did you mean 'cols'?)"),
+        (
+            "{kind: maz, seed: 1}",
+            "world.generate.kind: unknown map kind 'maz' (did you mean 'maze'?)",
+        ),
+        (
+            "{kind: maze, seed: 1, colums: 40}",
+            "world.generate.colums: unknown key 'colums' (did you mean 'cols'?)",
+        ),
         ("{kind: maze, seed: 1, loop_fraction: 3}", "world.generate: loop_fraction must be in"),
         ("{kind: maze, seed: 1.5}", "world.generate.seed: expected an integer"),
     ],
@@ -252,8 +337,9 @@ def test_duplicate_keys_are_rejected_at_the_second_one(base_dir):
     text = BASE.replace("  hazards: []", "  hazards: []\n  victims: [[1, 8]]")
     exc = error(text, base_dir)
     assert "world.victims: duplicate key" in str(exc) and exc.where == "m.yaml:7"
-    exc = error(BASE.replace("start: [1, 2], sysid", "start: [1, 2], start: [1, 3], sysid"),
-                base_dir)
+    exc = error(
+        BASE.replace("start: [1, 2], sysid", "start: [1, 2], start: [1, 3], sysid"), base_dir
+    )
     assert "fleet[1].start: duplicate key" in str(exc)
 
 

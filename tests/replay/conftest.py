@@ -22,7 +22,7 @@ def shared_flight(tmp_path_factory: pytest.TempPathFactory) -> SyntheticFlight:
 
 
 @pytest.fixture
-def replay_cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
+def replay_cli(capsys: pytest.CaptureFixture[str]):
     """Run ``swarmctl replay ...`` through ``swarmctl.cli.main``; returns (code, stdout, stderr)."""
     from swarmctl import cli
 

@@ -14,17 +14,21 @@ from sitl_mock.cli import main
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "sitl_mock", *args], capture_output=True,
-                          text=True, timeout=20)
+    return subprocess.run(
+        [sys.executable, "-m", "sitl_mock", *args], capture_output=True, text=True, timeout=20
+    )
 
 
-@pytest.mark.parametrize(("args", "needle"), [
-    (["--autopilot", "inav"], "--autopilot"),
-    (["--count", "0"], "--count"),
-    (["--network", "tcp:x"], "--network"),
-    (["--mission", "no-such.yaml"], "no-such.yaml"),
-    (["--signing-key-file", "no-such.key"], "no-such.key"),
-])
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--autopilot", "inav"], "--autopilot"),
+        (["--count", "0"], "--count"),
+        (["--network", "tcp:x"], "--network"),
+        (["--mission", "no-such.yaml"], "no-such.yaml"),
+        (["--signing-key-file", "no-such.key"], "no-such.key"),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(args: list[str], needle: str, capsys) -> None:
     with pytest.raises(SystemExit) as exc:
         code = main(args)
@@ -36,8 +40,20 @@ def test_bad_input_is_one_line_and_exit_2(args: list[str], needle: str, capsys) 
 
 def test_prints_one_line_per_vehicle_and_exits_0_on_ctrl_c(tmp_path: Path) -> None:
     proc = subprocess.Popen(
-        [sys.executable, "-m", "sitl_mock", "--count", "3", "--autopilot", "ardupilot",
-         "--base-port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [
+            sys.executable,
+            "-m",
+            "sitl_mock",
+            "--count",
+            "3",
+            "--autopilot",
+            "ardupilot",
+            "--base-port",
+            "0",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
         lines = [proc.stdout.readline().strip() for _ in range(3)]

@@ -57,8 +57,11 @@ async def test_ardupilot_zeroes_velocity_3s_after_last_update_but_keeps_position
             gcs.setpoint(0, 0, 0, mask=VEL_ONLY, vel=(0.0, 1.0, 0.0))
             t0 = v.time_boot_s
             await until(lambda: v.velocity_ned[1] > 0.9, 3, "moving east")
-            await until(lambda: abs(v.velocity_ned[1]) < 0.05 and v.time_boot_s - t0 > 3.0, 5,
-                        "velocity zeroed")
+            await until(
+                lambda: abs(v.velocity_ned[1]) < 0.05 and v.time_boot_s - t0 > 3.0,
+                5,
+                "velocity zeroed",
+            )
             stopped_after = v.time_boot_s - t0
             assert 3.0 < stopped_after < 5.0  # 3 s timeout plus braking at WPNAV_ACCEL
             assert v.mode_name == "GUIDED" and v.position_ned[1] > 2.0
@@ -85,8 +88,11 @@ async def test_ardupilot_refuses_takeoff_until_ekf_has_position_and_auto_disarms
             armed_at = v.time_boot_s
             await until(lambda: not v.armed, 3, "auto-disarm")
             assert 9.5 < v.time_boot_s - armed_at < 11.0
-            ekf = await gcs.recv("EKF_STATUS_REPORT", 3,
-                                 lambda m: m.flags & M.EKF_POS_HORIZ_ABS, )
+            ekf = await gcs.recv(
+                "EKF_STATUS_REPORT",
+                3,
+                lambda m: m.flags & M.EKF_POS_HORIZ_ABS,
+            )
             assert ekf is not None and not ekf.flags & M.EKF_CONST_POS_MODE
             assert await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
             assert await gcs.command(M.MAV_CMD_NAV_TAKEOFF, *takeoff) == M.MAV_RESULT_ACCEPTED
@@ -127,8 +133,9 @@ async def test_ardupilot_battery_failsafe_follows_fs_batt_params() -> None:
             v.set_battery_fraction(0.05)  # BATT_FS_CRT_ACT = 1: land
             await until(lambda: v.mode_name == "LAND", 3, "critical battery land")
             await until(lambda: not v.armed, 10, "landed and disarmed")
-            prearm = await gcs.recv("SYS_STATUS", 3,
-                                    lambda m: not m.onboard_control_sensors_health & (1 << 28))
+            prearm = await gcs.recv(
+                "SYS_STATUS", 3, lambda m: not m.onboard_control_sensors_health & (1 << 28)
+            )
             assert prearm is not None
             result = await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
             assert result == M.MAV_RESULT_FAILED and not v.armed

@@ -58,24 +58,32 @@ async def test_commands_ack_unknown_unsupported_ping_and_intervals() -> None:
         try:
             await gcs.heartbeat()
             assert await gcs.command(31000) == M.MAV_RESULT_UNSUPPORTED
-            assert await gcs.command(M.MAV_CMD_REQUEST_MESSAGE,
-                                     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED
+            assert (
+                await gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+                == M.MAV_RESULT_ACCEPTED
+            )
             av = gcs.conn.messages["AUTOPILOT_VERSION"]  # sent just before the ACK
             assert av.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
             gcs.conn.mav.ping_send(123456, 7, 0, 0)
             pong = await gcs.recv("PING", 2)
             assert (pong.time_usec, pong.seq, pong.target_system) == (123456, 7, 255)
             # ATTITUDE at 2 Hz simulated (= 4 Hz wall at speedup 2), then off
-            assert await gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE,
-                                     500_000) == M.MAV_RESULT_ACCEPTED
+            assert (
+                await gcs.command(
+                    M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 500_000
+                )
+                == M.MAV_RESULT_ACCEPTED
+            )
             await gcs.recv("ATTITUDE", 1)
             t0, n = time.monotonic(), 0
             while time.monotonic() - t0 < 1.0:
                 if await gcs.recv("ATTITUDE", 0.5) is not None:
                     n += 1
             assert 3 <= n <= 5
-            assert await gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE,
-                                     -1) == M.MAV_RESULT_ACCEPTED
+            assert (
+                await gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, -1)
+                == M.MAV_RESULT_ACCEPTED
+            )
             await asyncio.sleep(0.3)
             while gcs.conn.recv_match(type="ATTITUDE", blocking=False) is not None:
                 pass
@@ -112,9 +120,23 @@ async def test_mission_upload_retries_a_lost_request_and_refuses_float_request()
             again = await gcs.recv("MISSION_REQUEST_INT", 2, lambda m: m.seq == 0)
             assert first is not None and again is not None  # we "lost" it: the vehicle retries
             for seq, (x, y) in enumerate(((20000, 0), (20000, 20000))):
-                gcs.conn.mav.mission_item_int_send(1, 1, seq, M.MAV_FRAME_LOCAL_NED,
-                                                   M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
-                                                   x, y, -2.0, 0)
+                gcs.conn.mav.mission_item_int_send(
+                    1,
+                    1,
+                    seq,
+                    M.MAV_FRAME_LOCAL_NED,
+                    M.MAV_CMD_NAV_WAYPOINT,
+                    0,
+                    1,
+                    0,
+                    0,
+                    0,
+                    0,
+                    x,
+                    y,
+                    -2.0,
+                    0,
+                )
                 if seq == 0:
                     assert await gcs.recv("MISSION_REQUEST_INT", 2, lambda m: m.seq == 1)
             ack = await gcs.recv("MISSION_ACK", 2)
@@ -138,8 +160,7 @@ async def test_shared_network_is_keyed_by_system_id() -> None:
     probe = Pymav("udpin:127.0.0.1:0")
     port = probe.conn.port.getsockname()[1]
     probe.close()
-    async with fleet("ardupilot", count=3, network=f"udp:127.0.0.1:{port}",
-                     speedup=5.0) as mock:
+    async with fleet("ardupilot", count=3, network=f"udp:127.0.0.1:{port}", speedup=5.0) as mock:
         assert mock.endpoints == [f"udpin:127.0.0.1:{port}"] * 3
         gcs = Pymav(mock.endpoints[0])
         try:
@@ -149,13 +170,15 @@ async def test_shared_network_is_keyed_by_system_id() -> None:
                 assert hb is not None
                 seen.add(hb.get_srcSystem())
             assert seen == {1, 2, 3}
-            gcs.conn.mav.command_long_send(2, 0, M.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                                           1, 0, 0, 0, 0, 0, 0)
+            gcs.conn.mav.command_long_send(
+                2, 0, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+            )
             ack = await gcs.recv("COMMAND_ACK", 2)
             assert ack.get_srcSystem() == 2 and ack.result == M.MAV_RESULT_ACCEPTED
             assert [v.armed for v in mock.vehicles] == [False, True, False]
-            gcs.conn.mav.command_long_send(3, 5, M.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                                           1, 0, 0, 0, 0, 0, 0)  # other component: ignored
+            gcs.conn.mav.command_long_send(
+                3, 5, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0
+            )  # other component: ignored
             await asyncio.sleep(0.3)
             assert not mock.vehicles[2].armed
         finally:

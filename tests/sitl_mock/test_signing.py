@@ -45,8 +45,9 @@ async def test_signed_commands_work_and_every_kind_of_forgery_is_refused(tmp_pat
             wrong.signing.timestamp = 10**12
             raw.sendto(_arm_packet(wrong), addr)
             v1 = M1.MAVLink(None, 255, 190)
-            raw.sendto(M1.MAVLink_command_long_message(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0)
-                       .pack(v1), addr)
+            raw.sendto(
+                M1.MAVLink_command_long_message(1, 1, ARM, 0, 1, 0, 0, 0, 0, 0, 0).pack(v1), addr
+            )
             await until(lambda: sum(v.refusals.values()) >= 3, 3, "three refusals")
             assert not v.armed
             assert v.refusals == {"unsigned": 1, "bad_signature": 1, "mavlink1": 1}

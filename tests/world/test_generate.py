@@ -62,8 +62,9 @@ def test_narrow_passages_are_one_cell_wide():
 
 
 def test_tunnel_has_two_bores_cross_passages_and_vehicles():
-    p = TunnelParams(length_cells=80, bore_cells=3, pillar_cells=4, cross_every_cells=20,
-                     vehicles=0)
+    p = TunnelParams(
+        length_cells=80, bore_cells=3, pillar_cells=4, cross_every_cells=20, vehicles=0
+    )
     empty = generate("tunnel", 1, length_cells=80, vehicles=0)
     assert empty.shape == (p.rows, 80)
     pillar_rows = empty[1 + p.bore_cells : p.rows - 1 - p.bore_cells]

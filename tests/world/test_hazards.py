@@ -48,10 +48,12 @@ def test_collapse_blocks_its_cells_at_its_time_and_stays():
 
 def test_smoke_scales_range_inside_only_and_overlaps_take_the_smallest():
     walls = corridor()
-    light = Smoke((1, 5), start_s=0.0, spread_cells_per_min=60.0, max_radius_cells=2,
-                  range_scale=0.8)
-    thick = Smoke((1, 8), start_s=10.0, spread_cells_per_min=0.0, max_radius_cells=0,
-                  range_scale=0.4)
+    light = Smoke(
+        (1, 5), start_s=0.0, spread_cells_per_min=60.0, max_radius_cells=2, range_scale=0.8
+    )
+    thick = Smoke(
+        (1, 8), start_s=10.0, spread_cells_per_min=0.0, max_radius_cells=0, range_scale=0.4
+    )
     h = HazardSchedule(walls, [light, thick])
     assert h.range_scale_at((1, 5), 0.0) == 0.8
     assert h.range_scale_at((1, 6), 0.5) == 1.0  # radius 1 only at 1 s

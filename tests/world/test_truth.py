@@ -40,8 +40,9 @@ def test_victim_in_line_of_sight_is_seen_but_not_behind_a_wall():
 
 def test_smoke_shortens_the_scan_and_fire_blocks_cells_over_time():
     b = room()
-    smoke = Smoke((4, 2), start_s=10.0, spread_cells_per_min=0.0, max_radius_cells=0,
-                  range_scale=0.5)
+    smoke = Smoke(
+        (4, 2), start_s=10.0, spread_cells_per_min=0.0, max_radius_cells=0, range_scale=0.5
+    )
     fire = Fire((7, 7), start_s=5.0, spread_cells_per_min=0.0, max_radius_cells=0)
     w = World(b, victims=[], hazards=[smoke, fire])
     clear = w.observe((4, 2), 0.0, SENSOR)
@@ -55,8 +56,7 @@ def test_smoke_shortens_the_scan_and_fire_blocks_cells_over_time():
 
 
 def test_observe_is_cached_per_cell_version_and_sensor():
-    w = World(generate("roadmap", 3), victims=[(1, 1)],
-              hazards=[Collapse(((1, 3),), at_s=50.0)])
+    w = World(generate("roadmap", 3), victims=[(1, 1)], hazards=[Collapse(((1, 3),), at_s=50.0)])
     a = w.observe((1, 1), 0.0, SENSOR)
     assert w.observe((1, 1), 49.0, SENSOR) is a
     assert w.observe((1, 1), 50.0, SENSOR) is not a
