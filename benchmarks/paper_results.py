@@ -170,7 +170,7 @@ def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
         + f"   # {date}",
         "```",
         "",
-        (f"Code: a clean export (`git archive`) of commit `{commit}`. " if commit else "")
+        (f"Code: commit `{commit}` with no uncommitted changes. " if commit else "")
         + f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics.",
         "",
         markdown_tables(doc),
