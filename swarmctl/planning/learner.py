@@ -61,13 +61,10 @@ class QLearningPlanner(FrontierPlanner):
     """IQL over the engine's view; subclasses choose targets and the exploratory action."""
 
     def __init__(self, params: IQLParams, seed: int) -> None:
-        super().__init__()
         params.check_learning()
-        self.params = params
-        self.seed = seed
+        super().__init__(params, seed)
         self.tables: dict[str, QTable] = {}
         self.steps: dict[str, int] = {}
-        self.rngs: dict[str, np.random.Generator] = {}
         self._last: dict[str, tuple[int, int]] = {}
         self._loaded: tuple[str, dict[str, np.ndarray], dict[str, int]] | None = None
 
@@ -79,7 +76,6 @@ class QLearningPlanner(FrontierPlanner):
     def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
         super().reset(shape, agents, n_victims)
         n_cells = shape[0] * shape[1]
-        self.rngs = {a: np.random.default_rng([self.seed, i]) for i, a in enumerate(agents)}
         self._last.clear()
         old = dict(self.tables)
         self.tables = {}

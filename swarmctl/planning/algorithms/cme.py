@@ -50,12 +50,6 @@ def discounted_utility(points: np.ndarray, assigned: np.ndarray, radius: float) 
 class CME(FrontierPlanner):
     name = "cme"
 
-    def __init__(self, params: CMEParams, seed: int) -> None:
-        super().__init__()
-        self.params = params
-        self.candidates = params.candidates
-        self.slack = params.slack_steps
-
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief
         radius = self.params.radius_cells or 2.0 * footprint_radius(belief) + 1.0

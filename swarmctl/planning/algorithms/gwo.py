@@ -7,8 +7,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from swarmctl.planning.frontier_planner import FrontierPlanner
 from swarmctl.planning.gwo_target import GWOTargetParams, choose_gwo
 from swarmctl.planning.navigation import Goal
@@ -25,18 +23,6 @@ class GWOParams(GWOTargetParams):
 
 class GWOPlanner(FrontierPlanner):
     name = "gwo"
-
-    def __init__(self, params: GWOParams, seed: int) -> None:
-        super().__init__()
-        self.params = params
-        self.seed = seed
-        self.candidates = params.candidates
-        self.slack = params.slack_steps
-        self.rngs: dict[str, np.random.Generator] = {}
-
-    def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
-        super().reset(shape, agents, n_victims)
-        self.rngs = {a: np.random.default_rng([self.seed, i]) for i, a in enumerate(agents)}
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         targets = self.nav.other_targets(agent)

@@ -23,15 +23,9 @@ class GWOIQLParams(IQLParams, GWOTargetParams):
 class GWOIQL(QLearningPlanner):
     name = "gwo-iql"
 
-    def __init__(self, params: GWOIQLParams, seed: int) -> None:
-        super().__init__(params, seed)
-        self.gwo_params = params
-        self.candidates = params.candidates
-        self.slack = params.slack_steps
-
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         targets = self.nav.other_targets(agent)
-        return choose_gwo(self.gwo_params, view, agent, goals, targets, self.rngs[agent])
+        return choose_gwo(self.params, view, agent, goals, targets, self.rngs[agent])
 
     def explore(self, agent: str, admissible: list[int], guide: int) -> int:
         return guide

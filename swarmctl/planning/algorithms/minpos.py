@@ -30,12 +30,6 @@ class MinPosParams:
 class MinPos(FrontierPlanner):
     name = "minpos"
 
-    def __init__(self, params: MinPosParams, seed: int) -> None:
-        super().__init__()
-        self.params = params
-        self.candidates = params.candidates
-        self.slack = params.slack_steps
-
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief
         cols = belief.shape[1]

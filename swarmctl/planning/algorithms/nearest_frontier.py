@@ -20,9 +20,5 @@ class NearestFrontier(FrontierPlanner):
     name = "nearest-frontier"
     candidates = 1
 
-    def __init__(self, params: NearestFrontierParams, seed: int) -> None:
-        super().__init__()
-        self.params = params
-
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         return 0

@@ -10,8 +10,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from swarmctl.grid import N_ACTIONS, apply_action
 from swarmctl.planning.frontier_planner import FrontierPlanner
 from swarmctl.planning.navigation import Goal
@@ -41,18 +39,6 @@ class RandomParams:
 
 class RandomSearch(FrontierPlanner):
     name = "random"
-
-    def __init__(self, params: RandomParams, seed: int) -> None:
-        super().__init__()
-        self.params = params
-        self.seed = seed
-        self.candidates = params.candidates
-        self.slack = params.slack_steps
-        self.rngs: dict[str, np.random.Generator] = {}
-
-    def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
-        super().reset(shape, agents, n_victims)
-        self.rngs = {a: np.random.default_rng([self.seed, i]) for i, a in enumerate(agents)}
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         return int(self.rngs[agent].integers(len(goals)))

@@ -38,12 +38,6 @@ class UCEParams:
 class UCE(FrontierPlanner):
     name = "uce"
 
-    def __init__(self, params: UCEParams, seed: int) -> None:
-        super().__init__()
-        self.params = params
-        self.candidates = params.candidates
-        self.slack = params.slack_steps
-
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief
         radius = footprint_radius(belief)
