@@ -21,7 +21,6 @@ import asyncio
 import io
 import os
 import resource
-import socket
 import subprocess
 import sys
 import tempfile
@@ -34,6 +33,7 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl_mock.ports import free_udp_port_block
 from swarmctl.flight import FlyOptions, fly
 from swarmctl.planning import engine as engine_module
 from swarmctl.records import read_tlog
@@ -66,27 +66,6 @@ def with_endpoints(mission: Path, n: int, base_port: int) -> Path:
     out = mission.with_name(mission.stem + "-ext.yaml")
     out.write_text(text)
     return out
-
-
-def free_base_port(n: int) -> int:
-    for _ in range(100):
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.bind(("127.0.0.1", 0))
-        base = s.getsockname()[1]
-        s.close()
-        socks = []
-        try:
-            for i in range(n):
-                t = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(t)
-                t.bind(("127.0.0.1", base + i))
-            return base
-        except OSError:
-            continue
-        finally:
-            for t in socks:
-                t.close()
-    raise RuntimeError("no free port block")
 
 
 def start_mock(mission: Path, n: int, base_port: int) -> subprocess.Popen[bytes]:
@@ -233,7 +212,7 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             folder = Path(tmp)
             mission = write_mission(folder, n)
-            base = free_base_port(n)
+            base = free_udp_port_block(n)
             mock = start_mock(mission, n, base)
             try:
                 time.sleep(1.0)

@@ -25,23 +25,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-
-def free_block(count: int) -> int:
-    """A base port with ``count`` consecutive free UDP ports on 127.0.0.1."""
-    for base in range(20000, 60000, 997):
-        socks = []
-        try:
-            for i in range(count):
-                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(s)
-                s.bind(("127.0.0.1", base + i))
-            return base
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    raise RuntimeError("no free port block")
+from sitl_mock.ports import free_udp_port_block
 
 
 def cpu_seconds(pid: int) -> float:
@@ -65,7 +49,7 @@ def main() -> int:
     ap.add_argument("--setpoint-hz", type=float, default=20.0)
     args = ap.parse_args()
 
-    base = free_block(args.count)
+    base = free_udp_port_block(args.count)
     log = Path(tempfile.mkdtemp()) / "mock.jsonl"
     socks = []
     sel = selectors.DefaultSelector()

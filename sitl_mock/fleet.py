@@ -10,7 +10,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-import socket
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -20,6 +19,7 @@ from sitl_mock import geo
 from sitl_mock.config import MockConfig
 from sitl_mock.flavours import FLAVOURS
 from sitl_mock.link import UdpPort
+from sitl_mock.ports import free_udp_ports
 from sitl_mock.vehicle import Vehicle, VehicleEnv
 from swarmctl.errors import UserError
 
@@ -38,20 +38,6 @@ def parse_network(spec: str, flag: str = "--network") -> tuple[str, int]:
     if not 0 < port < 65536:
         raise UserError(f"{flag}: port must be 1..65535, got {port}")
     return parts[1], port
-
-
-def free_udp_ports(host: str, count: int) -> list[int]:
-    """``count`` distinct UDP ports free on ``host`` right now (held open while choosing)."""
-    socks = []
-    try:
-        for _ in range(count):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind((host, 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 class MockFleet:

@@ -15,8 +15,8 @@ os.environ.setdefault("MAVLINK20", "1")
 import pytest
 from pymavlink import mavutil
 
+from sitl_mock.ports import free_udp_port_block, free_udp_ports
 from swarmctl.cli import main
-from tests.fly.conftest import free_port_block, free_udp_ports
 
 QUICK_FLEET = "  - {{id: uav1, start: [1, 1], {a}}}\n  - {{id: uav2, start: [10, 1], {b}}}\n"
 
@@ -51,7 +51,7 @@ def _fly_ok(mission, tmp_path):
 
 @pytest.mark.slow
 def test_fly_per_vehicle_ports_of_a_separate_mock(quickstart_copy, tmp_path):
-    base = free_port_block(2)
+    base = free_udp_port_block(2)
     plain = quickstart_copy(name="plain")
     mission = quickstart_copy(
         QUICK_FLEET.format(
@@ -72,7 +72,7 @@ def test_fly_per_vehicle_ports_of_a_separate_mock(quickstart_copy, tmp_path):
 
 @pytest.mark.slow
 def test_fly_one_shared_network_told_apart_by_sysid(quickstart_copy, tmp_path):
-    (port,) = free_udp_ports(1)
+    (port,) = free_udp_ports("127.0.0.1", 1)
     plain = quickstart_copy(name="plain")
     mission = quickstart_copy(
         QUICK_FLEET.format(a="sysid: 2", b="sysid: 1"), extra=f"network: 'udpin:127.0.0.1:{port}'\n"
@@ -86,7 +86,7 @@ def test_fly_one_shared_network_told_apart_by_sysid(quickstart_copy, tmp_path):
 
 
 def test_unreachable_endpoint_is_one_line_exit_2(quickstart_copy, tmp_path, capsys):
-    (port,) = free_udp_ports(1)
+    (port,) = free_udp_ports("127.0.0.1", 1)
     mission = quickstart_copy(extra=f"network: 'udpin:127.0.0.1:{port}'\n")
     t0 = time.monotonic()
     code = main(["fly", str(mission), "--logs", str(tmp_path / "l"), "--connect-timeout-s", "1"])
@@ -96,7 +96,7 @@ def test_unreachable_endpoint_is_one_line_exit_2(quickstart_copy, tmp_path, caps
 
 
 def test_an_endpoint_that_is_not_an_autopilot_is_refused(quickstart_copy, tmp_path, capsys):
-    (port,) = free_udp_ports(1)
+    (port,) = free_udp_ports("127.0.0.1", 1)
     mission = quickstart_copy(extra=f"network: 'udpin:127.0.0.1:{port}'\n")
     stop = threading.Event()
 
@@ -124,7 +124,7 @@ def test_an_endpoint_that_is_not_an_autopilot_is_refused(quickstart_copy, tmp_pa
 
 
 def test_a_fleet_larger_than_the_vehicles_found_is_refused(quickstart_copy, tmp_path, capsys):
-    (port,) = free_udp_ports(1)
+    (port,) = free_udp_ports("127.0.0.1", 1)
     # the mock flies the fleet of the mission it is given: one vehicle
     single = quickstart_copy("  - {id: uav1, start: [1, 1]}\n", name="single")
     mission = quickstart_copy(extra=f"network: 'udpin:127.0.0.1:{port}'\n")

@@ -10,9 +10,9 @@ os.environ.setdefault("MAVLINK20", "1")
 
 import pytest
 
+from sitl_mock.ports import free_udp_port_block
 from swarmctl.cli import main
 from swarmctl.records import read_tlog
-from tests.fly.conftest import free_port_block
 
 MAGIC_V2 = 0xFD
 SIGNED = 0x01  # MAVLink 2 incompat flag: the packet carries a signature
@@ -43,7 +43,7 @@ def test_fly_with_signing_required_signs_every_packet_both_ways(quickstart_copy,
 
 @pytest.mark.slow
 def test_fly_refuses_vehicles_signing_with_another_key(quickstart_copy, tmp_path, capsys):
-    base = free_port_block(2)
+    base = free_udp_port_block(2)
     fleet = (
         f"  - {{id: uav1, start: [1, 1], connect: 'udpin:127.0.0.1:{base}'}}\n"
         f"  - {{id: uav2, start: [10, 1], connect: 'udpin:127.0.0.1:{base + 1}'}}\n"
