@@ -36,6 +36,11 @@ async def wait_until(check, timeout_s: float, what: str) -> None:
         raise TimeoutError(f"{what} not within {timeout_s} s") from None
 
 
+async def _local_flight_ok(telemetry: TelemetryAsync) -> bool:
+    health = await telemetry.health()
+    return health.is_local_position_ok and health.is_armable
+
+
 async def fly_square(connect: str, side_m: float, alt_m: float) -> None:
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
@@ -50,7 +55,9 @@ async def fly_square(connect: str, side_m: float, alt_m: float) -> None:
             p = (await telemetry.position_velocity_ned()).position
             return math.dist((p.north_m, p.east_m, p.down_m), (north, east, down)) < ARRIVED_M
 
-        await wait_until(telemetry.health_all_ok, 20, "health all ok")
+        # In a GPS-denied tunnel mission global position is never ok, so wait for what a
+        # local flight needs (with GPS, health_all_ok would do).
+        await wait_until(lambda: _local_flight_ok(telemetry), 20, "local position ok and armable")
         await action.arm()
         await action.takeoff()
         await wait_until(telemetry.in_air, 20, "takeoff")

@@ -32,6 +32,11 @@ async def until(check, timeout_s: float, what: str) -> None:
     print(what, flush=True)
 
 
+async def _local_flight_ok(telemetry: TelemetryAsync) -> bool:
+    health = await telemetry.health()
+    return health.is_local_position_ok and health.is_armable
+
+
 async def fly(connect: str, hover_s: float) -> None:
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
@@ -42,7 +47,9 @@ async def fly(connect: str, hover_s: float) -> None:
         print(f"connected on {connect}", flush=True)
         telemetry, action = TelemetryAsync(system), ActionAsync(system)
 
-        await until(telemetry.health_all_ok, 20, "health all ok")
+        # In a GPS-denied tunnel mission global position is never ok, so wait for what a
+        # local flight needs (with GPS, health_all_ok would do).
+        await until(lambda: _local_flight_ok(telemetry), 20, "local position ok and armable")
         await action.arm()
         print("armed", flush=True)
         await action.takeoff()  # to the vehicle's own takeoff altitude (MIS_TAKEOFF_ALT)

@@ -16,6 +16,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "docs" / "examples"
 QUICKSTART = ROOT / "missions" / "quickstart.yaml"
+TUNNEL_FIRE = ROOT / "missions" / "tunnel-fire.yaml"
 #: wall-clock bound on one example; each takes ~5 s against the mock at speedup 4
 EXAMPLE_TIMEOUT_S = 45
 
@@ -52,13 +53,25 @@ def _mavsdk_url(endpoint: str) -> str:
     return endpoint.replace("udpin:", "udpin://", 1)
 
 
-@pytest.mark.parametrize("mock_process", [["--autopilot", "px4"]], indirect=True)
-def test_mavsdk_takeoff_and_land_lands_and_disarms(mock_process: list[str]) -> None:
+@pytest.mark.parametrize(
+    ("mock_process", "takeoff_alt_m"),
+    [
+        # open space, like a plain PX4 SITL: MIS_TAKEOFF_ALT is PX4's default 2.5 m
+        (["--autopilot", "px4"], 2.5),
+        # a GPS-denied tunnel mission: the mock takes the mission's flight.altitude_m
+        (["--autopilot", "px4", "--count", "3", "--mission", str(TUNNEL_FIRE)], 1.5),
+    ],
+    indirect=["mock_process"],
+    ids=["open-space", "gps-denied-tunnel"],
+)
+def test_mavsdk_takeoff_and_land_lands_and_disarms(
+    mock_process: list[str], takeoff_alt_m: float
+) -> None:
     out = _run("mavsdk_takeoff_and_land.py", _mavsdk_url(mock_process[0]))
     lines = out.splitlines()
     assert lines[-1] == "landed and disarmed"
     hover = next(ln for ln in lines if ln.startswith("hovering at "))
-    assert 2.0 <= float(hover.split()[2]) <= 3.0  # PX4 MIS_TAKEOFF_ALT is 2.5 m
+    assert abs(float(hover.split()[2]) - takeoff_alt_m) <= 0.5
 
 
 @pytest.mark.parametrize("mock_process", [["--autopilot", "px4"]], indirect=True)
