@@ -55,10 +55,30 @@ def test_maze_parameters_change_the_structure():
     assert (~looped).sum() > perfect  # loops open extra wall cells
 
 
+def _passage_widths(blocked: np.ndarray, corridor: int, wall: int) -> list[int]:
+    """Open width (cells) of every wall strip between two neighbouring rooms, 0 if closed."""
+    pitch = corridor + wall
+    n_r, n_c = (blocked.shape[0] - wall) // pitch, (blocked.shape[1] - wall) // pitch
+    out = []
+    for i in range(n_r):
+        for j in range(n_c):
+            r, c = wall + i * pitch, wall + j * pitch
+            if j + 1 < n_c:
+                out.append(int((~blocked[r : r + corridor, c + corridor : c + pitch]).all(1).sum()))
+            if i + 1 < n_r:
+                out.append(int((~blocked[r + corridor : r + pitch, c : c + corridor]).all(0).sum()))
+    return out
+
+
 def test_narrow_passages_are_one_cell_wide():
     wide = generate("maze", 3, rows=41, cols=41, corridor_cells=2, narrow_fraction=0.0)
     narrow = generate("maze", 3, rows=41, cols=41, corridor_cells=2, narrow_fraction=1.0)
     assert (~narrow).sum() < (~wide).sum()
+    rooms = 13 * 13  # (41 - 1) // 3 rooms a side; a perfect maze opens rooms - 1 passages
+    wide_widths = _passage_widths(wide, 2, 1)
+    narrow_widths = _passage_widths(narrow, 2, 1)
+    assert set(wide_widths) == {0, 2} and wide_widths.count(2) == rooms - 1
+    assert set(narrow_widths) == {0, 1} and narrow_widths.count(1) == rooms - 1
 
 
 def test_tunnel_has_two_bores_cross_passages_and_vehicles():
