@@ -104,8 +104,8 @@ def test_observable_cells_are_what_the_sensor_can_ever_see(kind):
     blocked = generate(kind, 2)
     start = tuple(int(x) for x in np.argwhere(~blocked)[0])
     w = World(blocked, victims=[])
-    expected = np.zeros_like(blocked)
     for sensor in (SensorModel(range_cells=1), SensorModel(range_cells=2.5, sectors=36)):
+        expected = np.zeros_like(blocked)  # per sensor: not the union of both sensors' views
         for r, c in np.argwhere(w.reachable([start])):
             cells = visible_free_cells(blocked, (int(r), int(c)), sensor)
             expected[cells[:, 0], cells[:, 1]] = True
