@@ -346,7 +346,8 @@ def test_duplicate_keys_are_rejected_at_the_second_one(base_dir):
 def test_top_level_must_be_a_mapping(base_dir):
     exc = error("- just\n- a list\n", base_dir)
     assert "<top level>: expected a mapping, got list" in str(exc)
-    assert "expected a mapping, got null" not in str(error("", base_dir))  # empty: missing keys
+    empty = str(error("", base_dir))  # an empty file is a mapping with every key missing
+    assert "missing required key 'world'" in empty and "expected a mapping" not in empty
 
 
 def test_missing_mission_file(tmp_path):
