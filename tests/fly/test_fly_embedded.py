@@ -97,8 +97,11 @@ def test_bad_flags_are_one_line_errors(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["fly", str(QUICKSTART), "--autopilot", "inav"])
     assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--autopilot" in err[0] and "'inav'" in err[0], err
     assert main(["fly", str(tmp_path / "missing.yaml"), "--logs", str(tmp_path)]) == 2
-    assert "missing.yaml" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.yaml: mission file not found" in err[0], err
 
 
 def test_fly_never_overshoots_a_cell_by_more_than_the_tolerance(flight):
