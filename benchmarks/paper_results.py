@@ -171,7 +171,9 @@ def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
         "```",
         "",
         (f"Code: commit `{commit}` with no uncommitted changes. " if commit else "")
-        + f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics.",
+        + f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics. "
+        "Learning is online: every run starts gwo-iql and iql from fresh Q-tables (carrying "
+        "tables over missions is measured in `docs/learning.md`).",
         "",
         markdown_tables(doc),
         "## Where the paper's ordering holds",
