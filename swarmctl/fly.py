@@ -14,6 +14,12 @@ from pathlib import Path
 
 from swarmctl.errors import UserError
 from swarmctl.flight import FlyOptions, fly
+from swarmctl.flight.options import (
+    EXTERNAL_CONNECT_TIMEOUT_S,
+    EXTERNAL_READY_TIMEOUT_S,
+    MOCK_CONNECT_TIMEOUT_S,
+    MOCK_READY_TIMEOUT_S,
+)
 
 #: Default speedup of the embedded mock: a bundled mission flies in well under a minute.
 DEFAULT_MOCK_SPEEDUP = 10.0
@@ -50,8 +56,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--connect-timeout-s",
         type=float,
-        default=10.0,
-        help="how long to wait for each vehicle's heartbeat and readiness (default 10)",
+        default=None,
+        help="how long to wait for the vehicles' heartbeats (default "
+        f"{MOCK_CONNECT_TIMEOUT_S:g} s with the mock, {EXTERNAL_CONNECT_TIMEOUT_S:g} s else)",
+    )
+    parser.add_argument(
+        "--ready-timeout-s",
+        type=float,
+        default=None,
+        help="how long each vehicle may take to be ready to arm (default "
+        f"{MOCK_READY_TIMEOUT_S:g} s with the mock, {EXTERNAL_READY_TIMEOUT_S:g} s else: "
+        "a cold ArduPilot EKF takes about 40 s)",
     )
 
 
@@ -60,8 +75,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--speedup must be in (0, 1000], got {args.speedup:g}")
     if args.max_wall_s is not None and args.max_wall_s <= 0:
         raise UserError(f"--max-wall-s must be positive, got {args.max_wall_s:g}")
-    if args.connect_timeout_s <= 0:
-        raise UserError(f"--connect-timeout-s must be positive, got {args.connect_timeout_s:g}")
+    for flag in ("connect_timeout_s", "ready_timeout_s"):
+        value = getattr(args, flag)
+        if value is not None and not value > 0:
+            raise UserError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
     options = FlyOptions(
         mission_path=args.mission,
         speedup=args.speedup,
@@ -71,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         live=not args.no_live,
         max_wall_s=args.max_wall_s,
         connect_timeout_s=args.connect_timeout_s,
+        ready_timeout_s=args.ready_timeout_s,
         mock_faults=args.mock_faults,
         out=sys.stdout,
     )

@@ -24,6 +24,7 @@ class UavFigures:
     battery_percent: float | None = None
     final_cell: tuple[int, int] | None = None
     bad_perception_packets: int = 0
+    touchdown: str | None = None  # "landed and disarmed", "landing when the controller left"...
 
 
 def build_report(
@@ -58,6 +59,7 @@ def build_report(
                 "final_cell": None,
                 "distance_m": 0.0,
                 "battery_percent": None,
+                "touchdown": None,
                 "victims_found": 0,
                 "links_lost": 0,
                 "setpoints_refused": 0,
@@ -107,6 +109,7 @@ def build_report(
         u["distance_m"] = round(float(fig.distance_m), 2)
         u["battery_percent"] = fig.battery_percent
         u["bad_perception_packets"] = fig.bad_perception_packets
+        u["touchdown"] = fig.touchdown
         if fig.final_cell is not None:
             u["final_cell"] = list(fig.final_cell)
     percent = None
@@ -144,6 +147,7 @@ def build_report(
             "links_lost": sum(u["links_lost"] for u in rows),
             "failed": sum(1 for u in rows if u["failed"]),
             "landed": sum(1 for u in rows if u["state"] == "landed"),
+            "landed_disarmed": sum(1 for u in rows if u["touchdown"] == "landed and disarmed"),
             "bad_perception_packets": sum(u["bad_perception_packets"] for u in rows),
         },
     }
@@ -164,7 +168,8 @@ def render_markdown(report: Mapping[str, Any]) -> str:
         f"- explored cells: {cov['explored_cells']}{pct}",
         f"- collisions {tot['collisions']}, setpoints refused {tot['setpoints_refused']}, "
         f"links lost {tot['links_lost']}, failed UAVs {tot['failed']}, "
-        f"landed {tot['landed']}/{len(report['uavs'])}, "
+        f"landed {tot['landed']}/{len(report['uavs'])} "
+        f"(disarmed {tot.get('landed_disarmed', 0)}), "
         f"bad perception packets {tot['bad_perception_packets']}",
         "",
     ]
@@ -178,15 +183,16 @@ def render_markdown(report: Mapping[str, Any]) -> str:
         ]
         lines.append("")
     lines += [
-        "| UAV | sysid | autopilot | state | steps | distance (m) | battery (%) | final cell "
-        "| links lost | refused | collisions | failsafes |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| UAV | sysid | autopilot | state | touchdown | steps | distance (m) | battery (%) "
+        "| final cell | links lost | refused | collisions | failsafes |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for u in report["uavs"]:
         state = u["state"] if not u["failed"] else f"failed: {u['failed']}"
         cell = tuple(u["final_cell"]) if u["final_cell"] is not None else "-"
         lines.append(
-            f"| {u['id']} | {u['sysid']} | {u['autopilot']} | {state} | {u['steps']} "
+            f"| {u['id']} | {u['sysid']} | {u['autopilot']} | {state} "
+            f"| {u.get('touchdown') or '-'} | {u['steps']} "
             f"| {u['distance_m']:.1f} | {_num(u['battery_percent'])} | {cell} | {u['links_lost']} "
             f"| {u['setpoints_refused']} | {u['collisions']} | {', '.join(u['failsafes']) or '-'} |"
         )

@@ -12,6 +12,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from swarmctl.fleet.streams import (
+    DATA_STREAM_EXTENDED_STATUS,
+    DATA_STREAM_EXTRA3,
+    DATA_STREAM_POSITION,
+    StreamRequest,
+)
+
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_AUTOPILOT_PX4 = 12
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
@@ -48,11 +55,15 @@ class Flavour:
     takeoff_altitude_in_param7: bool
     #: setpoints that must have been sent before switching to the offboard mode
     setpoints_before_offboard: int
+    #: the telemetry the controller reads, asked for on every link (fleet/streams.py)
+    telemetry: tuple[StreamRequest, ...] = ()
     #: readiness: SYS_STATUS health bits that must be set, local position needed, EKF flags
     ready_health_bits: int = 0
     ready_needs_local_position: bool = False
     ready_ekf_set: int = 0
     ready_ekf_clear: int = 0
+    #: parameter that sets the takeoff altitude before NAV_TAKEOFF (PX4 MIS_TAKEOFF_ALT)
+    takeoff_altitude_param: str | None = None
     setpoint_type_mask: int = TYPE_MASK_POSITION_VELOCITY
     _names: dict[int, str] = field(init=False, repr=False, compare=False)
 
@@ -79,29 +90,52 @@ class Flavour:
             return (0.0, 0.0, 0.0, math.nan, 0.0, 0.0, float(altitude_m))
         return (math.nan,) * 7
 
+    @property
+    def ready_messages(self) -> tuple[str, ...]:
+        """The messages readiness is judged from (a wait names the ones never heard)."""
+        names = []
+        if self.ready_health_bits:
+            names.append("SYS_STATUS")
+        if self.ready_needs_local_position:
+            names.append("LOCAL_POSITION_NED")
+        if self.ready_ekf_set or self.ready_ekf_clear:
+            names.append("EKF_STATUS_REPORT")
+        return tuple(names)
+
+    def not_ready(
+        self,
+        health_bits: int | None,
+        have_local_position: bool,
+        ekf_flags: int | None,
+    ) -> str | None:
+        """What readiness still waits for, from the latest SYS_STATUS health,
+        LOCAL_POSITION_NED and EKF_STATUS_REPORT flags (None: not received yet); None when
+        ready to arm and take off."""
+        if self.ready_ekf_set or self.ready_ekf_clear:
+            if ekf_flags is None:
+                return "EKF_STATUS_REPORT"
+            if (
+                ekf_flags & self.ready_ekf_set != self.ready_ekf_set
+                or ekf_flags & self.ready_ekf_clear
+            ):
+                return f"EKF position (flags 0x{ekf_flags:x})"
+        if self.ready_needs_local_position and not have_local_position:
+            return "LOCAL_POSITION_NED"
+        if self.ready_health_bits:
+            if health_bits is None:
+                return "SYS_STATUS"
+            if health_bits & self.ready_health_bits != self.ready_health_bits:
+                return "armable (SYS_STATUS pre-arm check)"
+        return None
+
     def ready(
         self,
         health_bits: int | None,
         have_local_position: bool,
         ekf_flags: int | None,
     ) -> bool:
-        """Ready to arm and take off, from the latest SYS_STATUS health, LOCAL_POSITION_NED and
-        EKF_STATUS_REPORT flags (None: not received yet)."""
-        if self.ready_health_bits and (
-            health_bits is None or health_bits & self.ready_health_bits != self.ready_health_bits
-        ):
-            return False
-        if self.ready_needs_local_position and not have_local_position:
-            return False
-        if self.ready_ekf_set or self.ready_ekf_clear:
-            if ekf_flags is None:
-                return False
-            if (
-                ekf_flags & self.ready_ekf_set != self.ready_ekf_set
-                or ekf_flags & self.ready_ekf_clear
-            ):
-                return False
-        return True
+        """Ready to arm and take off (see ``not_ready``)."""
+        return self.not_ready(health_bits, have_local_position, ekf_flags) is None
 
 
 PX4 = Flavour(
@@ -130,8 +164,19 @@ PX4 = Flavour(
     takeoff_mode=None,
     takeoff_altitude_in_param7=False,
     setpoints_before_offboard=5,
+    # PX4 streams these unasked on its links, but at rates of its choosing per link mode
+    # (mavlink_main.cpp configure_streams_to_default): ask for the rates we need
+    telemetry=(
+        StreamRequest("LOCAL_POSITION_NED", 10.0),
+        StreamRequest("SYS_STATUS", 2.0),
+        StreamRequest("EXTENDED_SYS_STATE", 2.0),
+        StreamRequest("BATTERY_STATUS", 1.0),
+    ),
     ready_health_bits=MAV_SYS_STATUS_PREARM_CHECK,
     ready_needs_local_position=True,
+    # NAV_TAKEOFF's param7 is AMSL on PX4; with NaN it climbs to MIS_TAKEOFF_ALT (2.5 m by
+    # default, measured on PX4 SITL): set that parameter to the mission's altitude first
+    takeoff_altitude_param="MIS_TAKEOFF_ALT",
 )
 
 ARDUPILOT = Flavour(
@@ -159,6 +204,15 @@ ARDUPILOT = Flavour(
     takeoff_mode="GUIDED",
     takeoff_altitude_in_param7=True,
     setpoints_before_offboard=0,
+    # ArduPilot streams none of these until asked (its MAVn_* rates default to 0); the
+    # REQUEST_DATA_STREAM groups are ArduCopter/GCS_Mavlink.cpp's STREAM_* lists
+    telemetry=(
+        StreamRequest("LOCAL_POSITION_NED", 10.0, DATA_STREAM_POSITION),
+        StreamRequest("SYS_STATUS", 2.0, DATA_STREAM_EXTENDED_STATUS),
+        StreamRequest("EXTENDED_SYS_STATE", 2.0, DATA_STREAM_EXTENDED_STATUS),
+        StreamRequest("EKF_STATUS_REPORT", 2.0, DATA_STREAM_EXTRA3),
+        StreamRequest("BATTERY_STATUS", 1.0, DATA_STREAM_EXTRA3),
+    ),
     ready_ekf_set=EKF_POS_HORIZ_ABS,
     ready_ekf_clear=EKF_CONST_POS_MODE,
 )

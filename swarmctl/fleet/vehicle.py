@@ -27,15 +27,20 @@ from swarmctl.fleet.commands import Commander, CommandError
 from swarmctl.fleet.flavours import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Flavour, flavour_for
 from swarmctl.fleet.link import MAV_AUTOPILOT_INVALID, Link
 from swarmctl.fleet.setpoints import SetpointStream, StreamClock, Target
+from swarmctl.fleet.streams import StreamKeeper, StreamStatus
 from swarmctl.grid import Cell
 
 log = logging.getLogger(__name__)
 
 MAV_FRAME_LOCAL_NED = 1
 MAV_MODE_FLAG_SAFETY_ARMED = 128
+MAV_LANDED_STATE_ON_GROUND = 1
 #: EXTENDED_SYS_STATE.landed_state values meaning "flying"
 _IN_AIR_STATES = {2, 3, 4}  # in air, taking off, landing
+#: without EXTENDED_SYS_STATE: armed and this high counts as in the air (never as landed)
 _IN_AIR_FALLBACK_ALTITUDE_M = 0.3
+#: a time_boot_ms this far behind the last one means the autopilot rebooted
+_REBOOT_BACKSTEP_S = 1.0
 
 
 class VehicleTimeoutError(TimeoutError):
@@ -55,6 +60,12 @@ class VehicleConfig:
     setpoint_rate_max_hz: float = 200.0
     #: watchdog deadline that start_offboard feeds so the mode switch sees a live stream
     offboard_feed_s: float = 1.0
+    #: a requested message unheard this long is asked for again (at most this often)
+    stream_stale_s: float = 3.0
+    #: how often the stream keeper looks for stale messages
+    stream_check_s: float = 0.5
+    #: seconds per vehicle second (the speedup): waits given in vehicle time are divided by it
+    time_scale: float = 1.0
 
 
 class Vehicle:
@@ -88,6 +99,9 @@ class Vehicle:
         self.mode_name = ""
         self.system_status = 0
         self.battery_percent: float | None = None
+        #: the lowest battery reading while in the air (a simulated battery may refill on disarm)
+        self.battery_min_percent: float | None = None
+        self.home_known = False
         self.time_boot_s: float | None = None
         self.last_heartbeat_s: float | None = None
         self.link_ok = False
@@ -111,13 +125,22 @@ class Vehicle:
         self._clock = clock or StreamClock(self._capped(self.config.setpoint_rate_hz))
         self._stream = SetpointStream(self._send_setpoint, self._clock, self._watchdog_fired)
         self._monitor: asyncio.Task[None] | None = None
+        self._keeper_task: asyncio.Task[None] | None = None
+        self.streams: StreamKeeper | None = None
+        #: called with each stream request's outcome (for the flight's events)
+        self.on_stream_request: Callable[[StreamStatus], None] | None = None
         link.subscribe(sysid, self.handle)
 
     # -- lifecycle -------------------------------------------------------------------------
     def start(self) -> None:
-        """Start the link monitor and the (idle) setpoint stream; needs a running loop."""
+        """Start the link monitor, the stream requests and the (idle) setpoint stream; needs a
+        running loop. The vehicle owns these tasks and ``aclose()`` cancels them."""
         if self._monitor is None:
             self._monitor = asyncio.create_task(self._watch_link(), name=f"{self.name} link")
+        if self._keeper_task is None:
+            self._keeper_task = asyncio.create_task(
+                self._keep_streams(), name=f"{self.name} streams"
+            )
         if self._own_clock:
             self._clock.start(f"{self.name} setpoints")
 
@@ -127,11 +150,12 @@ class Vehicle:
         self._stream.detach()
         if self._own_clock:
             await self._clock.aclose()
-        if self._monitor is not None:
-            self._monitor.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._monitor
-            self._monitor = None
+        for task in (self._monitor, self._keeper_task):
+            if task is not None:
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await task
+        self._monitor = self._keeper_task = None
 
     async def __aenter__(self) -> Vehicle:
         self.start()
@@ -156,17 +180,37 @@ class Vehicle:
     @property
     def in_air(self) -> bool:
         """From EXTENDED_SYS_STATE when the vehicle sends it, else armed and off the ground."""
+        if not self.armed:
+            return False
         if self._landed_state:
             return self._landed_state in _IN_AIR_STATES
         alt = self.altitude_m
-        return self.armed and alt is not None and alt > _IN_AIR_FALLBACK_ALTITUDE_M
+        return alt is not None and alt > _IN_AIR_FALLBACK_ALTITUDE_M
+
+    @property
+    def landed(self) -> bool:
+        """On the ground as the autopilot says it (EXTENDED_SYS_STATE ON_GROUND) or disarmed;
+        never from altitude alone (a vehicle at 0.28 m and armed is still landing)."""
+        return not self.armed or self._landed_state == MAV_LANDED_STATE_ON_GROUND
+
+    @property
+    def waiting_for(self) -> str | None:
+        """What stands between this vehicle and arming, in the order it must come (None:
+        ready): the heartbeat, requested streams never heard, then the flavour's checks."""
+        if self.flavour is None or not self.link_ok:
+            return "heartbeat"
+        if self.streams is not None:
+            never = [n for n in self.streams.never_heard() if n in self.flavour.ready_messages]
+            if never:
+                return "streams (" + ", ".join(never) + ")"
+        return self.flavour.not_ready(
+            self._health_bits, self.position_ned is not None, self._ekf_flags
+        )
 
     @property
     def ready(self) -> bool:
         """Ready to arm and take off, by the flavour's rule."""
-        return self.flavour is not None and self.flavour.ready(
-            self._health_bits, self.position_ned is not None, self._ekf_flags
-        )
+        return self.waiting_for is None
 
     @property
     def streaming(self) -> bool:
@@ -193,6 +237,8 @@ class Vehicle:
             self.compid, self.autopilot = comp, msg.autopilot
             self.flavour = flavour_for(msg.autopilot)
         if comp == self.compid:
+            if self.streams is not None:
+                self.streams.heard(msg.get_msgId())
             handler = _HANDLERS.get(kind)
             if handler is not None:
                 handler(self, msg)
@@ -215,19 +261,40 @@ class Vehicle:
     def _local_position(self, msg: mavlink.MAVLink_message) -> None:
         self.position_ned = (msg.x, msg.y, msg.z)
         self.velocity_ned = (msg.vx, msg.vy, msg.vz)
-        self.time_boot_s = msg.time_boot_ms / 1000.0
+        self._boot_time(msg.time_boot_ms)
 
     def _sys_time(self, msg: mavlink.MAVLink_message) -> None:
-        self.time_boot_s = msg.time_boot_ms / 1000.0
+        self._boot_time(msg.time_boot_ms)
+
+    def _boot_time(self, time_boot_ms: int) -> None:
+        t = time_boot_ms / 1000.0
+        if self.time_boot_s is not None and t < self.time_boot_s - _REBOOT_BACKSTEP_S:
+            log.warning("%s: autopilot clock went back %.1f s: rebooted", self.name, t)
+            if self.streams is not None:
+                self.streams.ask_again()  # a reboot resets the stream rates
+        self.time_boot_s = t
 
     def _sys_status(self, msg: mavlink.MAVLink_message) -> None:
         self._health_bits = msg.onboard_control_sensors_health
-        if msg.battery_remaining >= 0:
-            self.battery_percent = float(msg.battery_remaining)
+        self._battery_reading(msg.battery_remaining)
 
     def _battery(self, msg: mavlink.MAVLink_message) -> None:
-        if msg.battery_remaining >= 0:
-            self.battery_percent = float(msg.battery_remaining)
+        self._battery_reading(msg.battery_remaining)
+
+    def _battery_reading(self, remaining: int) -> None:
+        """-1 means the autopilot does not know yet (ArduPilot before its battery monitor
+        starts): unknown, not empty. The in-flight minimum stops once landed, as PX4's
+        simulated battery refills on disarm."""
+        if remaining < 0:
+            return
+        self.battery_percent = float(remaining)
+        if self.in_air and (
+            self.battery_min_percent is None or remaining < self.battery_min_percent
+        ):
+            self.battery_min_percent = float(remaining)
+
+    def _home_position(self, msg: mavlink.MAVLink_message) -> None:
+        self.home_known = True
 
     def _extended_sys_state(self, msg: mavlink.MAVLink_message) -> None:
         self._landed_state = msg.landed_state
@@ -244,6 +311,8 @@ class Vehicle:
         reported."""
         report = ok != self.link_ok and (self._connected_once or not ok)
         self.link_ok = ok
+        if ok and self._connected_once and self.streams is not None:
+            self.streams.ask_again()  # the requests may have been lost with the link
         self._connected_once = self._connected_once or ok
         if report and self.on_link_change is not None:
             self._call(self.on_link_change, ok)
@@ -255,6 +324,30 @@ class Vehicle:
             if self.link_ok and last is not None:
                 if time.monotonic() - last > self.config.heartbeat_timeout_s:
                     self._set_link(False)
+
+    async def _keep_streams(self) -> None:
+        """Once the autopilot's flavour is known, ask for its telemetry and keep it coming."""
+        while self.flavour is None:
+            self._updated.clear()
+            await self._updated.wait()
+        c = self.config
+        self.streams = StreamKeeper(
+            self.flavour.telemetry,
+            lambda *a, **kw: self.command(*a, retries=1, **kw),
+            self._send_data_stream,
+            stale_s=c.stream_stale_s,
+            retry_s=c.stream_stale_s,
+            on_request=self._stream_requested,
+        )
+        await self.streams.run(lambda: self.link_ok, c.stream_check_s)
+
+    def _stream_requested(self, status: StreamStatus) -> None:
+        if self.on_stream_request is not None:
+            self._call(self.on_stream_request, status)
+
+    def _send_data_stream(self, stream_id: int, rate_hz: int) -> None:
+        sysid, compid = self._command_target()
+        self._send(self.link.mav.request_data_stream_encode(sysid, compid, stream_id, rate_hz, 1))
 
     def _call(self, fn: Callable[..., None], *args: object) -> None:
         try:
@@ -297,7 +390,8 @@ class Vehicle:
         if not await self._wait_for(lambda: self.ready, timeout_s):
             raise VehicleTimeoutError(
                 f"system {self.sysid}: not ready to fly within {timeout_s:g} s "
-                f"({self.flavour.name if self.flavour else 'no autopilot heartbeat'})"
+                f"({self.flavour.name if self.flavour else 'no autopilot'}): "
+                f"waiting for {self.waiting_for}"
             )
 
     async def wait_arrived(self, cell: Cell, tolerance_m: float, timeout_s: float) -> bool:
@@ -310,18 +404,33 @@ class Vehicle:
 
         return await self._wait_for(arrived, timeout_s)
 
-    async def wait_altitude(self, altitude_m: float, tolerance_m: float, timeout_s: float) -> bool:
-        """True once the altitude is within ``tolerance_m`` of ``altitude_m``."""
+    async def wait_altitude(
+        self, altitude_m: float, tolerance_m: float, timeout_s: float, settle_s: float = 0.0
+    ) -> bool:
+        """True once the altitude has stayed within ``tolerance_m`` of ``altitude_m`` for
+        ``settle_s`` vehicle seconds: a climb that passes the band on its way to the
+        autopilot's own takeoff altitude does not count."""
+        since: list[float] = []
 
-        def reached() -> bool:
+        def settled() -> bool:
             alt = self.altitude_m
-            return alt is not None and abs(alt - altitude_m) <= tolerance_m
+            if alt is None or abs(alt - altitude_m) > tolerance_m:
+                since.clear()
+                return False
+            if not since:
+                since.append(time.monotonic())
+            return time.monotonic() - since[0] >= settle_s / self.config.time_scale
 
-        return await self._wait_for(reached, timeout_s)
+        return await self._wait_for(settled, timeout_s)
 
     async def wait_landed(self, timeout_s: float) -> bool:
-        """True once the vehicle is on the ground (or disarmed)."""
-        return await self._wait_for(lambda: not self.in_air or not self.armed, timeout_s)
+        """True once the vehicle is on the ground by the autopilot's word (or disarmed)."""
+        return await self._wait_for(lambda: self.landed, timeout_s)
+
+    async def wait_disarmed(self, timeout_s: float) -> bool:
+        """True once the heartbeat shows disarmed (autopilots disarm on their own after a
+        landing: ArduPilot LAND about 2 s after touchdown, PX4 after COM_DISARM_LAND)."""
+        return await self._wait_for(lambda: not self.armed, timeout_s)
 
     # -- commands --------------------------------------------------------------------------
     def _send(self, msg: mavlink.MAVLink_message) -> None:
@@ -395,9 +504,46 @@ class Vehicle:
         flavour = self._require_flavour("takeoff")
         if flavour.takeoff_mode is not None and self.mode_name != flavour.takeoff_mode:
             await self.set_mode(flavour.takeoff_mode)
+        if flavour.takeoff_altitude_param is not None:
+            await self.set_param(flavour.takeoff_altitude_param, altitude_m)
         await self.command(
             commands.MAV_CMD_NAV_TAKEOFF, *flavour.takeoff_params(altitude_m), call="takeoff"
         )
+
+    async def set_param(self, name: str, value: float) -> None:
+        """PARAM_SET a float parameter and wait for its PARAM_VALUE echo (retried).
+
+        Raises:
+            CommandError: no echo with the value after every attempt.
+        """
+        echoed: list[float] = []
+
+        def on_value(msg: mavlink.MAVLink_message) -> None:
+            if msg.get_srcComponent() == self.compid and msg.param_id == name:
+                echoed.append(float(msg.param_value))
+
+        self.add_listener("PARAM_VALUE", on_value)
+        try:
+            sysid, compid = self._command_target()
+            for _ in range(self.config.command_retries + 1):
+                self._send(
+                    self.link.mav.param_set_encode(
+                        sysid,
+                        compid,
+                        name.encode(),
+                        float(value),
+                        mavlink.MAV_PARAM_TYPE_REAL32,
+                    )
+                )
+                if await self._wait_for(
+                    lambda: any(math.isclose(v, value, abs_tol=1e-3) for v in echoed),
+                    self.config.command_timeout_s,
+                ):
+                    return
+        finally:
+            self._listeners["PARAM_VALUE"].remove(on_value)
+        got = f"echo {echoed[-1]:g}" if echoed else "no PARAM_VALUE echo"
+        raise CommandError(None, f"param_set {name}={value:g}", got)
 
     async def start_offboard(self) -> None:
         """Enter the flavour's offboard mode (PX4 OFFBOARD after the stream is running;
@@ -526,6 +672,7 @@ _HANDLERS: dict[str, Callable[[Vehicle, mavlink.MAVLink_message], None]] = {
     "SYS_TIME": Vehicle._sys_time,
     "SYS_STATUS": Vehicle._sys_status,
     "BATTERY_STATUS": Vehicle._battery,
+    "HOME_POSITION": Vehicle._home_position,
     "EXTENDED_SYS_STATE": Vehicle._extended_sys_state,
     "EKF_STATUS_REPORT": Vehicle._ekf_status,
     "COMMAND_ACK": Vehicle._command_ack,

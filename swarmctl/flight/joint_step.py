@@ -125,22 +125,18 @@ class JointSteps:
         for u, result in zip(uavs, results, strict=True):
             if isinstance(result, BaseException):
                 self._failsafe(u, "land_refused", str(result))
-        landed = await self._fed(
-            asyncio.gather(*(u.vehicle.wait_landed(self.timing.setup_timeout_s) for u in uavs))
-        )
-        for u, ok in zip(uavs, landed, strict=True):
-            if ok:
-                self._set_state(u, "landed")
-                self._emit("landed", uav=u.id, cell=list(u.vehicle.cell or u.start))
+        await self._fed(asyncio.gather(*(self._touch_down(u) for u in uavs)))
 
     async def _emergency_land(self) -> None:
-        """Ctrl-C or abort: stop streaming and tell every UAV in the air to land."""
-        flying = [u for u in self.uavs.values() if u.vehicle.in_air and u.state != "landed"]
+        """Ctrl-C or abort: every armed UAV holds where it is and is told to land; the stream
+        stays fed until LAND is confirmed (an unfed offboard stream is a failsafe of its own)."""
+        flying = [u for u in self.uavs.values() if u.vehicle.armed and u.state != "landed"]
         for u in self.uavs.values():
-            u.vehicle.stop_stream()
+            if u not in flying or u.failed:
+                u.vehicle.stop_stream()
         await asyncio.wait_for(
-            asyncio.gather(*(u.vehicle.land() for u in flying), return_exceptions=True),
-            timeout=3.0,
+            self._fed(asyncio.gather(*(u.vehicle.land() for u in flying), return_exceptions=True)),
+            timeout=max(3.0, 2 * self.timing.heartbeat_timeout_s),
         )
 
     async def _fly_to(

@@ -7,7 +7,14 @@ from pathlib import Path
 from typing import Any
 
 from swarmctl.flight.loop import MissionLoop
-from swarmctl.flight.options import FlyOptions, LoopTiming
+from swarmctl.flight.options import (
+    EXTERNAL_CONNECT_TIMEOUT_S,
+    EXTERNAL_READY_TIMEOUT_S,
+    MOCK_CONNECT_TIMEOUT_S,
+    MOCK_READY_TIMEOUT_S,
+    FlyOptions,
+    LoopTiming,
+)
 from swarmctl.records import EventLog, TlogWriter
 
 #: simulated seconds per tick of the embedded mock, and its highest wall tick rate
@@ -20,7 +27,7 @@ async def fly(options: FlyOptions) -> int:
     from swarmctl.mission import load_mission
 
     mission = load_mission(options.mission_path)
-    external = mission.network is not None or any(e.connect for e in mission.fleet)
+    external = mission_is_external(mission)
     speedup = options.speedup or (1.0 if external else options.default_mock_speedup)
     signing = _signing(mission)
     records = _records_dir(options.logs_dir, mission.name)
@@ -53,6 +60,24 @@ async def fly(options: FlyOptions) -> int:
         tlog.close()
 
 
+def mission_is_external(mission: Any) -> bool:
+    """The mission names its vehicles' endpoints (else the embedded mock flies it)."""
+    return mission.network is not None or any(e.connect for e in mission.fleet)
+
+
+def _connect_timeout(options: FlyOptions, external: bool) -> float:
+    if options.connect_timeout_s is not None:
+        return options.connect_timeout_s
+    return EXTERNAL_CONNECT_TIMEOUT_S if external else MOCK_CONNECT_TIMEOUT_S
+
+
+def _timing(mission: Any, speedup: float, options: FlyOptions, external: bool) -> LoopTiming:
+    ready = options.ready_timeout_s
+    if ready is None:
+        ready = EXTERNAL_READY_TIMEOUT_S if external else MOCK_READY_TIMEOUT_S
+    return LoopTiming.for_mission(mission, speedup, ready)
+
+
 def mock_tick_hz(speedup: float) -> float:
     """Wall tick rate of the embedded mock. Setpoints take effect and telemetry leaves once per
     tick; at the mock's 50 Hz default and speedup 10 that is every 0.2 simulated seconds, far
@@ -83,7 +108,7 @@ def _fleet(
     mission's ``connect:``)."""
     from swarmctl.fleet import Fleet, FleetConfig, VehicleConfig, VehicleSpec
 
-    timing = LoopTiming.for_mission(mission, speedup, options.connect_timeout_s)
+    timing = _timing(mission, speedup, options, external=mission_is_external(mission))
     specs = [
         VehicleSpec(
             e.id,
@@ -94,10 +119,13 @@ def _fleet(
         for i, e in enumerate(mission.fleet)
     ]
     config = FleetConfig(
-        discover_timeout_s=options.connect_timeout_s,
+        discover_timeout_s=_connect_timeout(options, mission_is_external(mission)),
         vehicle=VehicleConfig(
             heartbeat_timeout_s=timing.heartbeat_timeout_s,
             setpoint_rate_hz=timing.setpoint_rate_hz,
+            stream_stale_s=timing.stream_stale_s,
+            stream_check_s=max(0.05, 0.5 / speedup),
+            time_scale=speedup,
         ),
     )
     return Fleet(specs, mission.cell_size_m, network, tlog, signing, config)
@@ -111,7 +139,7 @@ async def _fly_fleet(
     events: EventLog,
     fleet: Any,
 ) -> int:
-    timing = LoopTiming.for_mission(mission, speedup, options.connect_timeout_s)
+    timing = _timing(mission, speedup, options, external=mission_is_external(mission))
     async with fleet:
         loop = MissionLoop(mission, options, speedup, timing, records, events, fleet.vehicles)
         return await loop.run()

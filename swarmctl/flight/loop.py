@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 import time
-from collections.abc import Awaitable
+from collections.abc import Awaitable, Coroutine
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -32,6 +33,7 @@ from swarmctl.perception import PerceptionDecoder
 from swarmctl.records import EventLog
 
 T = TypeVar("T")
+log = logging.getLogger(__name__)
 
 
 class MissionLoop(Preflight, JointSteps, Reactions, Recording):
@@ -74,6 +76,28 @@ class MissionLoop(Preflight, JointSteps, Reactions, Recording):
         self._milestones: list[int] = list(COVERAGE_MILESTONES)
         self._victims_seen: set[Cell] = set()
         self._end_reason: str | None = None
+        #: reactions running beside the loop (re-engage, land after critical): owned here,
+        #: cancelled when the flight ends; one that crashes aborts the mission
+        self._tasks: set[asyncio.Task[None]] = set()
+        self._task_error: BaseException | None = None
+
+    def _spawn(self, u: Uav, coro: Coroutine[object, object, None]) -> asyncio.Task[None]:
+        task = asyncio.get_running_loop().create_task(coro, name=f"{u.id} {coro.__name__}")
+        self._tasks.add(task)
+        task.add_done_callback(self._reaped)
+        return task
+
+    def _reaped(self, task: asyncio.Task[None]) -> None:
+        self._tasks.discard(task)
+        if not task.cancelled() and task.exception() is not None:
+            log.error("task %s failed", task.get_name(), exc_info=task.exception())
+            self._task_error = self._task_error or task.exception()
+
+    async def _cancel_tasks(self) -> None:
+        tasks = list(self._tasks)
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
 
     async def run(self) -> int:
         """Preflight, search, homecoming and landing; records closed on every path."""
@@ -95,6 +119,7 @@ class MissionLoop(Preflight, JointSteps, Reactions, Recording):
                 await self._emergency_land()
             code = 1
         finally:
+            await self._cancel_tasks()
             self._finish(code)
         return code
 
@@ -104,6 +129,8 @@ class MissionLoop(Preflight, JointSteps, Reactions, Recording):
         try:
             while True:
                 self._tick()
+                if self._task_error is not None:
+                    raise MissionAborted(f"a flight task failed: {self._task_error!r}")
                 done, _ = await asyncio.wait({task}, timeout=self.timing.tick_s * 4)
                 if done:
                     return task.result()

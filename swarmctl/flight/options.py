@@ -8,6 +8,20 @@ from typing import Any, TextIO
 
 from swarmctl.feedforward import DEFAULT_TAPER_M
 
+#: the slowest final descent of the autopilots flown (ArduCopter LAND_SPEED 50 cm/s; PX4
+#: MPC_LAND_SPEED 0.7 m/s), for the landing wait
+LAND_SPEED_MPS = 0.5
+#: vehicle seconds added to the landing wait: touchdown detection and the autopilot's own
+#: disarm after landing (ArduCopter about 2 s after touchdown, PX4 COM_DISARM_LAND 2 s)
+LAND_MARGIN_S = 20.0
+#: waits for vehicles the controller connects to (SITL or airframes), wall seconds: a cold
+#: ArduPilot EKF needs about 40 s at speedup 1 before it has a position (docs/sitl.md)
+EXTERNAL_CONNECT_TIMEOUT_S = 30.0
+EXTERNAL_READY_TIMEOUT_S = 120.0
+#: the same for the embedded mock, which is up as soon as its sockets are
+MOCK_CONNECT_TIMEOUT_S = 10.0
+MOCK_READY_TIMEOUT_S = 30.0
+
 
 @dataclass(frozen=True)
 class FlyOptions:
@@ -20,7 +34,9 @@ class FlyOptions:
     logs_dir: Path = Path("logs")
     live: bool = True
     max_wall_s: float | None = None
-    connect_timeout_s: float = 10.0
+    #: heartbeat discovery and readiness waits; None: the defaults for the vehicles flown
+    connect_timeout_s: float | None = None
+    ready_timeout_s: float | None = None
     mock_faults: Path | None = None
     feed_forward_taper_m: float = DEFAULT_TAPER_M
     out: TextIO | None = None
@@ -39,6 +55,8 @@ class LoopTiming:
         setpoint_rate_hz: wall rate of the setpoint streams (mission rate x speedup).
         heartbeat_timeout_s: link-loss threshold (3 s of vehicle time).
         setup_timeout_s: longest any preflight stage (ready, arm, takeoff) may take.
+        land_timeout_s: longest a landing may take to touch down, and then to disarm.
+        stream_stale_s: a requested telemetry message unheard this long is asked for again.
     """
 
     tick_s: float
@@ -48,10 +66,13 @@ class LoopTiming:
     setpoint_rate_hz: float
     heartbeat_timeout_s: float
     setup_timeout_s: float
+    land_timeout_s: float
+    stream_stale_s: float
 
     @classmethod
     def for_mission(cls, mission: Any, speedup: float, setup_timeout_s: float) -> LoopTiming:
         step_sim_s = mission.cell_size_m / mission.flight.speed_mps
+        descent_sim_s = mission.flight.altitude_m / LAND_SPEED_MPS
         return cls(
             tick_s=0.005,
             watchdog_s=0.5,
@@ -60,4 +81,6 @@ class LoopTiming:
             setpoint_rate_hz=mission.flight.setpoint_rate_hz * speedup,
             heartbeat_timeout_s=max(0.5, 3.0 / speedup),
             setup_timeout_s=setup_timeout_s,
+            land_timeout_s=max(2.0, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
+            stream_stale_s=max(0.5, 3.0 / speedup),
         )

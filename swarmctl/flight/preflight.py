@@ -10,6 +10,11 @@ from swarmctl.flight.uav import MissionAborted, Uav
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
 
+#: takeoff is done when the altitude has stayed this close to the mission's for this many
+#: vehicle seconds (passing through the band on the way to another altitude does not count)
+TAKEOFF_TOLERANCE_M = 0.3
+TAKEOFF_SETTLE_S = 1.0
+
 
 class Preflight:
     """Ready, arm, take off, offboard, first perception; builds the engine.
@@ -43,6 +48,14 @@ class Preflight:
             v.on_watchdog = lambda u=u: self._failsafe(u, "watchdog", "setpoint stream stopped")
             v.on_refused = lambda cell, reason, u=u: self._emit(
                 "setpoint_refused", uav=u.id, cell=list(cell), reason=reason
+            )
+            v.on_stream_request = lambda s, u=u: self._emit(
+                "stream_request",
+                uav=u.id,
+                message=s.request.name,
+                rate_hz=s.request.rate_hz,
+                method=s.method,
+                result=s.result,
             )
             v.add_listener("OBSTACLE_DISTANCE", lambda m, u=u: self._perceive(u, m))
             v.add_listener("LANDING_TARGET", lambda m, u=u: self._perceive(u, m))
@@ -87,8 +100,13 @@ class Preflight:
             self._set_state(u, "armed")
             await v.takeoff(alt)
             self._set_state(u, "takeoff")
-            if not await v.wait_altitude(alt, 0.3, self.timing.setup_timeout_s):
-                raise MissionAborted(f"{u.id}: did not reach {alt:g} m after takeoff")
+            if not await v.wait_altitude(
+                alt, TAKEOFF_TOLERANCE_M, self.timing.setup_timeout_s, TAKEOFF_SETTLE_S
+            ):
+                raise MissionAborted(
+                    f"{u.id}: did not settle at {alt:g} m after takeoff "
+                    f"(at {v.altitude_m if v.altitude_m is not None else float('nan'):.2f} m)"
+                )
             u.target = u.start
             v.set_target(u.start, alt)
             await v.start_offboard()

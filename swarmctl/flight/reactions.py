@@ -4,7 +4,6 @@ changes wait for the end of the joint step."""
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import math
 import time
@@ -29,9 +28,14 @@ class Reactions:
         """Feed the watchdogs, track distance, detect failures and battery levels."""
         for u in self.uavs.values():
             v = u.vehicle
-            if u.flying and not u.failed:
+            if v.streaming and not u.failed:
+                # fed whenever the stream runs, from takeoff to a confirmed LAND: a lapse while
+                # waiting for a mode change would trip PX4's 1 s offboard-loss failsafe
                 v.feed_watchdog(self.timing.watchdog_s)
+            if u.flying and not u.failed:
                 self._feed_forward(u)
+            if u.state == "preflight":
+                self._watch_readiness(u)
             p = v.position_ned
             if p is not None:
                 if u.last_ned is not None:
@@ -44,6 +48,15 @@ class Reactions:
             if time.monotonic() - self._wall0 > self.options.max_wall_s:
                 self._end_reason = "max_time"
 
+    def _watch_readiness(self, u: Uav) -> None:
+        """Say what a UAV waits for before it can arm, each time that changes."""
+        waiting = u.vehicle.waiting_for
+        if waiting != u.waiting_for:
+            u.waiting_for = waiting
+            if waiting is not None:
+                self._emit("waiting", uav=u.id, waiting_for=waiting)
+                self.view.note(f"{u.id}: waiting for {waiting}")
+
     def _check_health(self, u: Uav) -> None:
         v = u.vehicle
         if v.system_status == MAV_STATE_EMERGENCY or (u.link_ok and not v.armed):
@@ -54,7 +67,7 @@ class Reactions:
         if u.link_ok and u.state in ("searching", "returning", "lost") and v.mode_name != offboard:
             if u.reengage is None or u.reengage.done():
                 self._failsafe(u, "offboard_loss", f"autopilot switched to {v.mode_name}")
-                u.reengage = asyncio.get_running_loop().create_task(self._reengage(u))
+                u.reengage = self._spawn(u, self._reengage(u))
         pct = v.battery_percent
         if pct is None:
             return
@@ -65,7 +78,7 @@ class Reactions:
             self._failsafe(u, "battery_critical", f"{pct:.0f} %: landing now")
             self._leave_search(u, "battery_critical")
             self._set_state(u, "landing")
-            asyncio.get_running_loop().create_task(self._land_after_critical(u))
+            self._spawn(u, self._land_after_critical(u))
         elif pct <= 100.0 * battery.low_fraction and u.battery_level is None:
             u.battery_level = "low"
             self._emit("battery", uav=u.id, level="low", percent=pct)
@@ -82,9 +95,16 @@ class Reactions:
     async def _land_after_critical(self, u: Uav) -> None:
         with contextlib.suppress(CommandError, TimeoutError):
             await u.vehicle.land()
-            if await u.vehicle.wait_landed(self.timing.setup_timeout_s):
-                self._set_state(u, "landed")
-                self._emit("landed", uav=u.id, cell=list(u.vehicle.cell or u.start))
+            await self._touch_down(u)
+
+    async def _touch_down(self, u: Uav) -> None:
+        """Wait (bounded) for the autopilot to say landed, then to disarm; record both."""
+        v = u.vehicle
+        if not await v.wait_landed(self.timing.land_timeout_s):
+            return
+        disarmed = await v.wait_disarmed(self.timing.land_timeout_s)
+        self._set_state(u, "landed")
+        self._emit("landed", uav=u.id, cell=list(v.cell or u.start), disarmed=disarmed)
 
     def _leave_search(self, u: Uav, reason: str) -> None:
         if self.engine is not None and u.id in self.engine.live:

@@ -87,9 +87,10 @@ class Recording:
         figures = {
             u.id: UavFigures(
                 distance_m=u.distance_m,
-                battery_percent=u.vehicle.battery_percent,
+                battery_percent=_battery_figure(u),
                 final_cell=u.vehicle.cell,
                 bad_perception_packets=u.decoder.stats.bad_total,
+                touchdown=_touchdown(u),
             )
             for u in self.uavs.values()
         }
@@ -111,6 +112,27 @@ class Recording:
             self.engine.planner.save(path)
         except OSError as exc:
             raise UserError(f"planner.qtable_out: cannot write {path}: {exc.strerror}") from None
+
+
+def _battery_figure(u: Uav) -> float | None:
+    """The lowest reading in flight: PX4's simulated battery refills on disarm, so the last
+    reading of a landed UAV says nothing of what the flight used."""
+    v = u.vehicle
+    return v.battery_min_percent if v.battery_min_percent is not None else v.battery_percent
+
+
+def _touchdown(u: Uav) -> str:
+    """How the UAV was when the controller left it, by the autopilot's word."""
+    v = u.vehicle
+    if not v.link_ok:
+        return "unknown (no link)"
+    if not v.armed:
+        return "landed and disarmed" if u.state == "landed" or not v.in_air else "disarmed"
+    if v.landed:
+        return "landed, still armed"
+    if u.state == "landing":
+        return "landing when the controller left"
+    return "in the air"
 
 
 def _stdout() -> TextIO:

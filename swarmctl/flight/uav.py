@@ -35,6 +35,7 @@ class Uav:
     link_ok: bool = True
     failed: str | None = None
     statustext: str = ""
+    waiting_for: str | None = None  # what preflight last said it waits for
     reengage: asyncio.Task[None] | None = None
     pending: list[str] = field(default_factory=list)  # engine changes to apply between steps
 

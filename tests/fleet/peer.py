@@ -32,7 +32,7 @@ class PeerConfig:
     companion: bool = False  # also beat as component 191 and send OBSTACLE_DISTANCE
     ready: bool = True
     ack_delay_s: float = 0.0
-    drop_first_acks: int = 0  # ignore this many commands (tests retries)
+    drop_first_acks: int = 0  # ignore this many commands but stream requests (tests retries)
     signing_key: bytes | None = None  # sign everything sent; accept only signed packets
     mavlink1: bool = False  # send MAVLink 1 frames (cannot be signed)
 
@@ -50,6 +50,7 @@ class PeerState:
     heartbeats_from_gcs: int = 0
     signed_from_gcs: int = 0
     refused_from_gcs: int = 0
+    params: dict[str, float] = field(default_factory=lambda: {"MIS_TAKEOFF_ALT": 2.5})
 
 
 class PeerAutopilot(asyncio.DatagramProtocol):
@@ -153,6 +154,15 @@ class PeerAutopilot(asyncio.DatagramProtocol):
                 self.state.heartbeats_from_gcs += 1
             elif kind == "COMMAND_LONG" and msg.target_system == self.config.sysid:
                 self._command(msg)
+            elif kind == "PARAM_SET" and msg.target_system == self.config.sysid:
+                # as PX4 and ArduPilot do: store and echo the new value
+                name = msg.param_id.rstrip("\x00") if isinstance(msg.param_id, str) else ""
+                self.state.params[name] = msg.param_value
+                self.send(
+                    self.mav.param_value_encode(
+                        name.encode(), msg.param_value, msg.param_type, 1, 0
+                    )
+                )
             elif kind == "SET_POSITION_TARGET_LOCAL_NED" and msg.target_system == self.config.sysid:
                 self.state.setpoints.append((time.monotonic(), msg))
                 if self._offboard():
@@ -166,7 +176,7 @@ class PeerAutopilot(asyncio.DatagramProtocol):
         s = self.state
         s.commands.append(msg)
         s.setpoints_before_command.append(len(s.setpoints))
-        if self._dropped < self.config.drop_first_acks:
+        if msg.command != 511 and self._dropped < self.config.drop_first_acks:
             self._dropped += 1
             return
         result = 0
@@ -191,7 +201,7 @@ class PeerAutopilot(asyncio.DatagramProtocol):
                 if not all(math.isnan(p) for p in (msg.param1, msg.param7)):
                     result = 2
                 s.custom_mode = PX4_TAKEOFF
-                s.target = [s.position[0], s.position[1], -2.5]
+                s.target = [s.position[0], s.position[1], -s.params["MIS_TAKEOFF_ALT"]]
             elif s.custom_mode != AP_GUIDED or not msg.param7 > 0:
                 result = 4
             else:

@@ -22,7 +22,7 @@ async def test_full_flight_each_flavour(link, autopilot):
             await v.arm()
             assert v.armed
             await v.takeoff(3.0)
-            assert await v.wait_altitude(3.0 if autopilot == 3 else 2.5, 0.2, 3.0)
+            assert await v.wait_altitude(3.0, 0.2, 3.0)  # PX4 too: MIS_TAKEOFF_ALT is set
             assert v.in_air
             v.set_target((2, 2), 3.0)
             await v.start_offboard()

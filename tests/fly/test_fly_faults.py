@@ -70,7 +70,7 @@ def test_motor_failure_fails_that_uav_and_the_rest_finish(tmp_path):
 
 @pytest.mark.slow
 def test_battery_critical_takes_the_uav_out_and_lands_it(tmp_path):
-    code, report, events = _drill(tmp_path, "{kind: battery_critical, vehicle: 1, at_s: 15}")
+    code, report, events = _drill(tmp_path, "{kind: battery_critical, vehicle: 1, at_s: 30}")
     assert code == 0
     battery = [e for e in events if e["type"] == "battery" and e["uav"] == "uav1"]
     assert "critical" in [e["level"] for e in battery]
