@@ -20,6 +20,7 @@ from swarmctl.flight.options import (
     MOCK_CONNECT_TIMEOUT_S,
     MOCK_READY_TIMEOUT_S,
 )
+from swarmctl.flight.sitl import parse_sitl
 
 #: Default speedup of the embedded mock: a bundled mission flies in well under a minute.
 DEFAULT_MOCK_SPEEDUP = 10.0
@@ -61,6 +62,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"{MOCK_CONNECT_TIMEOUT_S:g} s with the mock, {EXTERNAL_CONNECT_TIMEOUT_S:g} s else)",
     )
     parser.add_argument(
+        "--sitl",
+        metavar="ardupilot=PATH|px4=DIR",
+        default=None,
+        help="start one real SITL instance per fleet entry (the arducopter binary, or the "
+        "px4-sitl folder), attach the tunnel world's perception, fly, and stop them "
+        "(docs/sitl.md); --speedup runs them faster than real time",
+    )
+    parser.add_argument(
         "--ready-timeout-s",
         type=float,
         default=None,
@@ -79,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         value = getattr(args, flag)
         if value is not None and not value > 0:
             raise UserError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
+    sitl = parse_sitl(args.sitl) if args.sitl is not None else None
     options = FlyOptions(
         mission_path=args.mission,
         speedup=args.speedup,
@@ -90,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
         connect_timeout_s=args.connect_timeout_s,
         ready_timeout_s=args.ready_timeout_s,
         mock_faults=args.mock_faults,
+        sitl=sitl,
         out=sys.stdout,
     )
     return asyncio.run(fly(options))

@@ -34,6 +34,14 @@ async def fly(options: FlyOptions) -> int:
     tlog = TlogWriter(records / "flight.tlog")
     events = EventLog(records / "events.jsonl")
     try:
+        if options.sitl is not None:
+            from swarmctl.flight.sitl import SitlFleet
+
+            speedup = options.speedup or 1.0
+            async with SitlFleet(options.sitl, mission, records, speedup) as sitl:
+                flown = sitl.with_endpoints()
+                fleet = _fleet(flown, None, None, speedup, options, tlog, signing)
+                return await _fly_fleet(flown, options, speedup, records, events, fleet)
         if external:
             fleet = _fleet(mission, None, mission.network, speedup, options, tlog, signing)
             return await _fly_fleet(mission, options, speedup, records, events, fleet)

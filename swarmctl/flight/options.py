@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from swarmctl.feedforward import DEFAULT_TAPER_M
+
+if TYPE_CHECKING:
+    from swarmctl.flight.sitl import SitlSpec
 
 #: the slowest final descent of the autopilots flown (ArduCopter LAND_SPEED 50 cm/s; PX4
 #: MPC_LAND_SPEED 0.7 m/s), for the landing wait
@@ -39,6 +42,8 @@ class FlyOptions:
     ready_timeout_s: float | None = None
     mock_faults: Path | None = None
     feed_forward_taper_m: float = DEFAULT_TAPER_M
+    #: start one real SITL instance per fleet entry (swarmctl.flight.sitl)
+    sitl: SitlSpec | None = None
     out: TextIO | None = None
     tty: bool | None = None
 

@@ -1,0 +1,265 @@
+"""``swarmctl fly --sitl ardupilot=PATH|px4=DIR``: one real SITL instance per fleet entry.
+
+Each instance gets its own folder in the flight's record folder (its parameters, logs and
+output stay with the flight), its system id and its own ports, picked free on 127.0.0.1. The
+controller stays their parent for the whole flight (ArduPilot SITL exits when the process that
+started it is gone) and stops them afterwards. The tunnel world's perception is published for
+them by ``sitl_mock``'s attachment, in this process, on each instance's second MAVLink port.
+
+Ports, as the autopilots document and as measured on the builds in docs/sitl.md:
+- ArduPilot ``-I i``: SERIAL0 tcp 5760 + 10 i (the controller), SERIAL1 tcp 5762 + 10 i
+  (perception), SERIAL2 tcp 5763 + 10 i; it waits for a client on SERIAL0 before it runs.
+- PX4 ``-i i``: system id i + 1; the offboard link sends to udp 14540 + i and listens on
+  14580 + i; the ground-station link listens on udp 18570 + i, and what a companion sends there
+  is forwarded to the offboard link.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import os
+import signal
+import socket
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from swarmctl.errors import UserError
+
+KINDS = ("ardupilot", "px4")
+#: the highest instance index tried when looking for free ports
+_MAX_INSTANCE = 40
+_STOP_WAIT_S = 5.0
+
+
+@dataclass(frozen=True)
+class SitlSpec:
+    """What ``--sitl`` asked for: the autopilot and where its build is."""
+
+    kind: str
+    path: Path
+
+
+def parse_sitl(text: str) -> SitlSpec:
+    """``ardupilot=PATH`` (the arducopter binary) or ``px4=DIR`` (the extracted px4-sitl
+    folder, with bin/px4 and etc/); anything else is a one-line :class:`UserError`."""
+    kind, sep, path_text = text.partition("=")
+    if not sep or kind not in KINDS or not path_text:
+        raise UserError(f"--sitl {text!r}: expected ardupilot=PATH or px4=DIR")
+    path = Path(path_text).expanduser()
+    if kind == "ardupilot":
+        if not path.is_file() or not os.access(path, os.X_OK):
+            raise UserError(f"--sitl ardupilot={path_text}: not an executable file")
+    elif not (path / "bin" / "px4").is_file() or not (path / "etc").is_dir():
+        raise UserError(f"--sitl px4={path_text}: no bin/px4 and etc/ in that folder")
+    return SitlSpec(kind, path.resolve())
+
+
+@dataclass
+class Instance:
+    """One running SITL: the fleet entry it flies, its ports and its process."""
+
+    uav: str
+    sysid: int
+    index: int
+    folder: Path
+    connect: str  # the controller's endpoint
+    perception: str  # where the tunnel world's companion talks to it
+    process: asyncio.subprocess.Process | None = None
+
+
+class SitlFleet:
+    """Starts one instance per fleet entry (``async with``), stops them all on exit.
+
+    ``mission`` is the loaded mission; ``with_endpoints()`` returns it with each fleet entry's
+    ``connect:`` and ``sysid`` set to its instance.
+    """
+
+    def __init__(self, spec: SitlSpec, mission: Any, records: Path, speedup: float) -> None:
+        self.spec = spec
+        self.mission = mission
+        self.speedup = speedup
+        self.instances = self._plan(records / "sitl")
+        self._exit = contextlib.AsyncExitStack()
+
+    def with_endpoints(self) -> Any:
+        """The mission flown against these instances."""
+        fleet = [
+            dataclasses.replace(e, connect=i.connect, sysid=i.sysid)
+            for e, i in zip(self.mission.fleet, self.instances, strict=True)
+        ]
+        return dataclasses.replace(self.mission, fleet=fleet, network=None)
+
+    async def __aenter__(self) -> SitlFleet:
+        try:
+            for inst in self.instances:
+                inst.folder.mkdir(parents=True, exist_ok=True)
+                inst.process = await self._start(inst)
+                self._exit.push_async_callback(_stop, inst.process)
+            await self._attach()
+        except BaseException:
+            await self._exit.aclose()
+            raise
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        """Stop the perception, then every instance (SIGTERM, then SIGKILL after a wait)."""
+        await self._exit.aclose()
+
+    # -- planning -------------------------------------------------------------------------
+    def _plan(self, root: Path) -> list[Instance]:
+        fleet = self.mission.fleet
+        sysids = [e.sysid if e.sysid is not None else k + 1 for k, e in enumerate(fleet)]
+        out: list[Instance] = []
+        if self.spec.kind == "ardupilot":
+            taken: set[int] = set()
+            for entry, sysid in zip(fleet, sysids, strict=True):
+                index = _free_ardupilot_index(taken)
+                taken.add(index)
+                base = 5760 + 10 * index
+                out.append(
+                    Instance(
+                        entry.id,
+                        sysid,
+                        index,
+                        root / entry.id,
+                        connect=f"tcp:127.0.0.1:{base}",
+                        perception=f"tcp:127.0.0.1:{base + 2}",
+                    )
+                )
+            return out
+        for entry, sysid in zip(fleet, sysids, strict=True):
+            index = sysid - 1  # PX4's startup script gives instance i system id i + 1
+            busy = [p for p in _px4_ports(index) if not _udp_free(p)]
+            if busy:
+                raise UserError(
+                    f"--sitl px4: instance {index} (system {sysid}, fleet entry {entry.id}) "
+                    f"needs udp ports {busy} on 127.0.0.1, which are in use"
+                )
+            out.append(
+                Instance(
+                    entry.id,
+                    sysid,
+                    index,
+                    root / entry.id,
+                    connect=f"udpin:127.0.0.1:{14540 + index}",
+                    perception=f"udpout:127.0.0.1:{18570 + index}",
+                )
+            )
+        return out
+
+    # -- processes ------------------------------------------------------------------------
+    async def _start(self, inst: Instance) -> asyncio.subprocess.Process:
+        out = open(inst.folder / "sitl.log", "wb")  # noqa: SIM115 - the child owns it
+        try:
+            if self.spec.kind == "ardupilot":
+                argv = [
+                    str(self.spec.path),
+                    "--model",
+                    "+",
+                    "--speedup",
+                    f"{self.speedup:g}",
+                    "-I",
+                    str(inst.index),
+                    "--sysid",
+                    str(inst.sysid),
+                    "-w",
+                ]
+                defaults = self.spec.path.parent / "copter.parm"
+                if defaults.is_file():  # ArduPilot's SITL defaults, where the build has them
+                    argv += ["--defaults", str(defaults)]
+                env = None
+            else:
+                argv = [
+                    str(self.spec.path / "bin" / "px4"),
+                    "-i",
+                    str(inst.index),
+                    "-d",
+                    str(self.spec.path / "etc"),
+                ]
+                env = {
+                    **os.environ,
+                    "PX4_SYS_AUTOSTART": "10040",
+                    "PX4_SIM_MODEL": "sihsim_quadx",
+                    "PX4_SIM_SPEED_FACTOR": f"{self.speedup:g}",
+                }
+            try:
+                return await asyncio.create_subprocess_exec(
+                    *argv,
+                    cwd=inst.folder,
+                    env=env,
+                    stdin=asyncio.subprocess.DEVNULL,
+                    stdout=out,
+                    stderr=asyncio.subprocess.STDOUT,
+                    start_new_session=True,
+                )
+            except OSError as exc:
+                raise UserError(f"--sitl {self.spec.kind}: cannot start {argv[0]}: {exc}") from None
+        finally:
+            out.close()
+
+    async def _attach(self) -> None:
+        from sitl_mock.attach import Attachment
+        from swarmctl.fleet.endpoint import parse_endpoint
+
+        notes = self._exit.enter_context(
+            open(self.instances[0].folder.parent / "perception.log", "a", encoding="utf-8")
+        )
+
+        def note(line: str) -> None:
+            notes.write(line + "\n")
+            notes.flush()
+
+        attachment = Attachment(
+            endpoints=[parse_endpoint(i.perception) for i in self.instances],
+            mission=self.with_endpoints(),
+            on_found=note,
+        )
+        await self._exit.enter_async_context(attachment)
+
+
+def _px4_ports(index: int) -> tuple[int, ...]:
+    return (14540 + index, 14580 + index, 18570 + index)
+
+
+def _free_ardupilot_index(taken: set[int]) -> int:
+    for index in range(_MAX_INSTANCE):
+        if index in taken:
+            continue
+        base = 5760 + 10 * index
+        if all(_tcp_free(p) for p in (base, base + 2, base + 3)):
+            return index
+    raise UserError(f"--sitl ardupilot: no free instance ports among -I 0..{_MAX_INSTANCE - 1}")
+
+
+def _tcp_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def _udp_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+async def _stop(process: asyncio.subprocess.Process | None) -> None:
+    if process is None or process.returncode is not None:
+        return
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGTERM)
+    try:
+        await asyncio.wait_for(process.wait(), _STOP_WAIT_S)
+    except TimeoutError:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        await process.wait()
