@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swarmctl.planning.paths import UNREACHABLE, distance_field
+from swarmctl.world.maps import check_map_size
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,7 @@ class MazeParams:
 
     def __post_init__(self) -> None:
         _check_ints(self)
+        _require_size(self.rows, self.cols)
         _require(
             self.corridor_cells >= 1 and self.wall_cells >= 1,
             "corridor_cells and wall_cells must be >= 1",
@@ -81,6 +83,7 @@ class RoadmapParams:
 
     def __post_init__(self) -> None:
         _check_ints(self)
+        _require_size(self.rows, self.cols)
         _require(self.street_cells >= 1, "street_cells must be >= 1")
         _require(
             1 <= self.block_min_cells <= self.block_max_cells,
@@ -124,6 +127,7 @@ class TunnelParams:
     def __post_init__(self) -> None:
         _check_ints(self)
         _require(self.bore_cells >= 1 and self.pillar_cells >= 1, "bore and pillar must be >= 1")
+        _require_size(self.rows, self.length_cells)
         _require(
             self.cross_cells >= 1 and self.cross_every_cells > self.cross_cells,
             "need 1 <= cross_cells < cross_every_cells",
@@ -136,6 +140,10 @@ class TunnelParams:
         _require(
             self.vehicles >= 0 and self.vehicle_length_cells >= 2,
             "vehicles must be >= 0 and vehicle_length_cells >= 2",
+        )
+        _require(  # placement tries 50 times per vehicle: the count must stay bounded
+            self.vehicles <= self.length_cells and self.vehicle_length_cells <= self.length_cells,
+            "vehicles and vehicle_length_cells must be <= length_cells",
         )
 
     @property
@@ -156,6 +164,12 @@ def _check_ints(params: object) -> None:
 def _require(ok: bool, message: str) -> None:
     if not ok:
         raise ValueError(message)
+
+
+def _require_size(rows: int, cols: int) -> None:
+    """Refuse an oversized map before any array is allocated (limits in ``world.maps``)."""
+    too_large = check_map_size(rows, cols)
+    _require(too_large is None, f"map of {too_large}")
 
 
 def _require_fraction(**values: float) -> None:
