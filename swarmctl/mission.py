@@ -175,6 +175,9 @@ _HAZARD_KEYS = {
 
 KeyPath = tuple[str | int, ...]
 
+#: OBSTACLE_DISTANCE's distances are uint16 centimetres (MAVLink common.xml)
+_UINT16_MAX = 65535
+
 
 def _format_path(path: KeyPath) -> str:
     out = ""
@@ -235,7 +238,7 @@ def _unknown(
     close = difflib.get_close_matches(str(name), list(valid), n=1)
     hint = f"did you mean '{close[0]}'?" if close else f"valid: {', '.join(valid)}"
     at_key = what == "key"
-    doc.fail(path, f"unknown {what} {str(name)!r} ({hint})", at_key=at_key)
+    doc.fail(path, f"unknown {what} {_show(str(name))} ({hint})", at_key=at_key)
 
 
 def _reject_duplicate_keys(doc: _Doc, node: yaml.Node | None, path: KeyPath) -> None:
@@ -254,6 +257,12 @@ def _reject_duplicate_keys(doc: _Doc, node: yaml.Node | None, path: KeyPath) -> 
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             _reject_duplicate_keys(doc, item, path + (i,))
+
+
+def _show(value: object, limit: int = 60) -> str:
+    """``repr`` of a value, shortened: an error message stays one readable line."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _type_name(value: object) -> str:
@@ -281,20 +290,20 @@ def _number(
     doc: _Doc, value: object, path: KeyPath, *, positive: bool = False, non_negative: bool = False
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        doc.fail(path, f"expected a number, got {_type_name(value)} {value!r}")
+        doc.fail(path, f"expected a number, got {_type_name(value)} {_show(value)}")
     if not np.isfinite(value):
-        doc.fail(path, f"must be finite, got {value}")
+        doc.fail(path, f"must be finite, got {_show(value)}")
     if positive and value <= 0:
-        doc.fail(path, f"must be > 0, got {value}")
+        doc.fail(path, f"must be > 0, got {_show(value)}")
     if non_negative and value < 0:
-        doc.fail(path, f"must be >= 0, got {value}")
+        doc.fail(path, f"must be >= 0, got {_show(value)}")
     return float(value)
 
 
 def _fraction(doc: _Doc, value: object, path: KeyPath, *, include_one: bool) -> float:
     v = _number(doc, value, path)
     if not (0 < v < 1 or (include_one and v == 1)):
-        doc.fail(path, f"must be in (0, 1{']' if include_one else ')'}, got {value}")
+        doc.fail(path, f"must be in (0, 1{']' if include_one else ')'}, got {_show(value)}")
     return v
 
 
@@ -302,16 +311,16 @@ def _integer(
     doc: _Doc, value: object, path: KeyPath, lo: int | None = None, hi: int | None = None
 ) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
-        doc.fail(path, f"expected an integer, got {_type_name(value)} {value!r}")
+        doc.fail(path, f"expected an integer, got {_type_name(value)} {_show(value)}")
     if (lo is not None and value < lo) or (hi is not None and value > hi):
         bounds = f">= {lo}" if hi is None else f"in {lo}..{hi}"
-        doc.fail(path, f"must be {bounds}, got {value}")
+        doc.fail(path, f"must be {bounds}, got {_show(value)}")
     return value
 
 
 def _string(doc: _Doc, value: object, path: KeyPath) -> str:
     if not isinstance(value, str) or not value.strip():
-        doc.fail(path, f"expected a non-empty string, got {_type_name(value)} {value!r}")
+        doc.fail(path, f"expected a non-empty string, got {_type_name(value)} {_show(value)}")
     return value
 
 
@@ -327,7 +336,7 @@ def _endpoint(doc: _Doc, value: object, path: KeyPath) -> str:
 
 def _boolean(doc: _Doc, value: object, path: KeyPath) -> bool:
     if not isinstance(value, bool):
-        doc.fail(path, f"expected true or false, got {_type_name(value)} {value!r}")
+        doc.fail(path, f"expected true or false, got {_type_name(value)} {_show(value)}")
     return value
 
 
@@ -348,7 +357,7 @@ def _cell(
         or len(value) != 2
         or any(isinstance(v, bool) or not isinstance(v, int) for v in value)
     ):
-        doc.fail(path, f"expected a cell [row, col] of two integers, got {value!r}")
+        doc.fail(path, f"expected a cell [row, col] of two integers, got {_show(value)}")
     cell = (int(value[0]), int(value[1]))
     rows, cols = blocked.shape
     if not in_bounds(blocked.shape, cell):
@@ -423,7 +432,9 @@ def _hazard(doc: _Doc, value: object, path: KeyPath, walls: np.ndarray) -> Hazar
         spread_cells_per_min=_number(
             doc, h["spread_cells_per_min"], path + ("spread_cells_per_min",), non_negative=True
         ),
-        max_radius_cells=_integer(doc, h["max_radius_cells"], path + ("max_radius_cells",), lo=0),
+        max_radius_cells=_integer(  # a radius past the map changes nothing, and costs a list
+            doc, h["max_radius_cells"], path + ("max_radius_cells",), lo=0, hi=max(walls.shape)
+        ),
     )
     if kind == "fire":
         return Fire(**common)
@@ -444,7 +455,7 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
         e = _mapping(doc, item, path, _FLEET_KEYS, required=("id", "start"))
         uav_id = _string(doc, str(e["id"]) if isinstance(e["id"], int) else e["id"], path + ("id",))
         if uav_id in ids:
-            doc.fail(path + ("id",), f"duplicate id {uav_id!r} (also fleet[{ids[uav_id]}])")
+            doc.fail(path + ("id",), f"duplicate id {_show(uav_id)} (also fleet[{ids[uav_id]}])")
         ids[uav_id] = i
         start = _cell(doc, e["start"], path + ("start",), walls)
         if start in starts:
@@ -470,10 +481,17 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
 def _sensor(doc: _Doc, value: object, cell_size_m: float) -> SensorModel:
     s = _mapping(doc, value, ("sensor",), _SENSOR_KEYS)
     default = SensorModel()
+    range_cells = _number(
+        doc, s.get("range_cells", default.range_cells), ("sensor", "range_cells"), positive=True
+    )
+    if range_cells * cell_size_m * 100.0 > _UINT16_MAX:
+        doc.fail(
+            ("sensor", "range_cells"),
+            f"{range_cells} cells of {cell_size_m} m is beyond the "
+            f"{_UINT16_MAX / 100} m an OBSTACLE_DISTANCE can report",
+        )
     return SensorModel(
-        range_cells=_number(
-            doc, s.get("range_cells", default.range_cells), ("sensor", "range_cells"), positive=True
-        ),
+        range_cells=range_cells,
         cell_size_m=cell_size_m,
         sectors=_integer(
             doc, s.get("sectors", default.sectors), ("sensor", "sectors"), lo=1, hi=MAX_SECTORS
@@ -486,6 +504,7 @@ def _sensor(doc: _Doc, value: object, cell_size_m: float) -> SensorModel:
             s.get("min_distance_cm", default.min_distance_cm),
             ("sensor", "min_distance_cm"),
             lo=0,
+            hi=_UINT16_MAX,
         ),
     )
 
@@ -586,6 +605,117 @@ def _signing(doc: _Doc, value: object, base_dir: Path) -> SigningSpec | None:
     )
 
 
+# --- YAML ---------------------------------------------------------------------------------
+
+#: largest mission file read (the bundled missions are under 2 KB)
+MAX_MISSION_BYTES = 1 << 20
+#: deepest nesting of YAML collections (the format itself needs 4)
+MAX_YAML_DEPTH = 20
+#: most YAML nodes a mission may hold, each alias counted at the full size of what it repeats
+MAX_YAML_NODES = 200_000
+
+
+class _MissionLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader with bounds, so that no document of a few bytes costs minutes.
+
+    An alias repeats its anchor's whole node, and the validation walks every repeat: ten aliases
+    of ten aliases of ... (a "billion laughs" bomb) would take forever. So anchors and aliases
+    are allowed, but the document counted with every alias expanded may hold at most
+    ``MAX_YAML_NODES`` nodes; an alias inside its own anchor (an endless document), nesting
+    deeper than ``MAX_YAML_DEPTH`` (the composer recurses) and values Python refuses to build
+    (an integer of 5,000 digits, the date 2024-13-45) are errors at their line.
+    """
+
+    def __init__(self, text: str) -> None:
+        super().__init__(text)
+        self._depth = 0
+        self._nodes = 0
+        self._open_anchors: set[str] = set()
+        self._sizes: dict[int, int] = {}
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open_anchors:
+                self._refuse(f"alias *{event.anchor} inside its own anchor", event)
+            node = super().compose_node(parent, index)
+            self._count(self._size(node), event)
+            return node
+        self._count(1, event)
+        if not isinstance(event, yaml.SequenceStartEvent | yaml.MappingStartEvent):
+            return super().compose_node(parent, index)
+        self._depth += 1
+        if self._depth > MAX_YAML_DEPTH:
+            self._refuse(f"collections nested deeper than {MAX_YAML_DEPTH} levels", event)
+        if event.anchor is not None:
+            self._open_anchors.add(event.anchor)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+            self._open_anchors.discard(event.anchor)
+
+    def _size(self, node: yaml.Node) -> int:
+        """Nodes under ``node`` with aliases expanded (memoised: shared nodes are counted once)."""
+        key = id(node)
+        if key not in self._sizes:
+            children: list[yaml.Node] = []
+            if isinstance(node, yaml.SequenceNode):
+                children = node.value
+            elif isinstance(node, yaml.MappingNode):
+                children = [n for pair in node.value for n in pair]
+            self._sizes[key] = 1 + sum(self._size(child) for child in children)
+        return self._sizes[key]
+
+    def _count(self, nodes: int, event: yaml.Event) -> None:
+        self._nodes += nodes
+        if self._nodes > MAX_YAML_NODES:
+            what = "aliases expand" if isinstance(event, yaml.AliasEvent) else "the mission grows"
+            self._refuse(f"{what} past {MAX_YAML_NODES} YAML nodes (the limit)", event)
+
+    def _refuse(self, problem: str, event: yaml.Event) -> NoReturn:
+        raise yaml.composer.ComposerError(None, None, problem, event.start_mark)
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, OverflowError) as exc:  # int("9" * 5000), date(2024, 13, 45)
+            raise yaml.constructor.ConstructorError(
+                None,
+                None,
+                f"bad value {_show(node.value, 30)}: {str(exc).split(';')[0]}",
+                node.start_mark,
+            ) from None
+
+
+def _parse_yaml(text: str, source: str) -> tuple[yaml.Node | None, Any]:
+    """The node tree (for line numbers) and the values of one YAML document, or a MissionError."""
+    loader: _MissionLoader | None = None
+    try:
+        loader = _MissionLoader(text)
+        root = loader.get_single_node()
+        data = loader.construct_document(root) if root is not None else None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else 1
+        problem = " ".join((exc.problem or exc.context or "invalid YAML").split())
+        syntax = isinstance(exc, yaml.scanner.ScannerError | yaml.parser.ParserError)
+        kind = "YAML syntax error" if syntax else "YAML error"
+        raise MissionError(f"{source}:{line}", f"{kind}: {problem}") from None
+    except yaml.reader.ReaderError as exc:  # a control character: no mark, a position
+        line = text.count("\n", 0, exc.position) + 1
+        raise MissionError(
+            f"{source}:{line}",
+            f"YAML error: control character U+{exc.character:04X} is not allowed",
+        ) from None
+    except yaml.YAMLError as exc:
+        raise MissionError(source, f"YAML error: {' '.join(str(exc).split())}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+    return root, data
+
+
 # --- entry points -------------------------------------------------------------------------
 
 
@@ -593,18 +723,10 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     """Parse and validate a mission; relative paths are resolved against ``base_dir``.
 
     Raises:
-        MissionError: ``source:line: key.path: problem`` for any mistake, YAML syntax included.
+        MissionError: ``source:line: key.path: problem`` for any mistake, YAML syntax included,
+            and for documents over the YAML limits (``_MissionLoader``).
     """
-    try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else 1
-        problem = exc.problem or exc.context or "invalid YAML"
-        raise MissionError(f"{source}:{line}", f"YAML syntax error: {problem}") from None
-    except yaml.YAMLError as exc:
-        raise MissionError(source, f"YAML error: {exc}") from None
+    root, data = _parse_yaml(text, source)
     doc = _Doc(source, root)
     _reject_duplicate_keys(doc, root, ())
     top = _mapping(doc, data, (), _TOP_KEYS, required=("world", "fleet"))
@@ -669,11 +791,22 @@ def load_mission(path: str | Path) -> Mission:
             :func:`mission_from_text`).
     """
     path = Path(path)
+    if not path.is_file():
+        problem = "not a regular file" if path.exists() else "mission file not found"
+        raise MissionError(str(path), problem)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MissionError(str(path), "mission file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError(str(path), f"cannot read mission file ({exc})") from None
+        with path.open("rb") as fh:
+            raw = fh.read(MAX_MISSION_BYTES + 1)
+    except OSError as exc:
+        raise MissionError(str(path), f"cannot read mission file ({exc.strerror or exc})") from None
+    if len(raw) > MAX_MISSION_BYTES:
+        raise MissionError(str(path), f"mission file larger than {MAX_MISSION_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise MissionError(
+            f"{path}:{line}", f"not UTF-8 text (byte 0x{raw[exc.start]:02x})"
+        ) from None
     mission = mission_from_text(text, str(path), path.parent)
     return dataclasses.replace(mission, path=path)
