@@ -52,9 +52,20 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"swarmctl {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a file, folder or port named by the user cannot be used
+        print(f"swarmctl {args.command}: error: {_os_error(exc)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"swarmctl {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _os_error(exc: OSError) -> str:
+    """``path: reason`` of an OSError, on one line (as ``ls`` or ``cp`` would say it)."""
+    reason = exc.strerror or str(exc)
+    if exc.filename is None:
+        return " ".join(reason.split())
+    return f"{exc.filename}: {reason}"
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from swarmctl.errors import UserError
 from swarmctl.flight.loop import MissionLoop
 from swarmctl.flight.options import FlyOptions, LoopTiming
 from swarmctl.records import EventLog, TlogWriter
@@ -118,11 +119,19 @@ async def _fly_fleet(
 
 
 def _records_dir(logs_dir: Path, mission_name: str) -> Path:
+    """A new folder for this flight's records, made before anything flies: a ``--logs`` that
+    cannot hold it (under a file, read-only) is a user error, not a flight without records."""
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     base = logs_dir / f"{mission_name}-{stamp}"
     path, n = base, 1
     while path.exists():
         n += 1
         path = base.with_name(f"{base.name}-{n}")
-    path.mkdir(parents=True)
+    try:
+        path.mkdir(parents=True)
+    except OSError as exc:
+        raise UserError(
+            f"--logs {logs_dir}: cannot create the records folder {path.name} "
+            f"({exc.strerror or exc})"
+        ) from None
     return path
