@@ -615,8 +615,29 @@ MAX_YAML_DEPTH = 20
 MAX_YAML_NODES = 200_000
 
 
-class _MissionLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader with bounds, so that no document of a few bytes costs minutes.
+def _start_events(loader: Any, text: str) -> None:
+    """Start the event source of a loader built on ``_EVENTS``."""
+    if yaml.__with_libyaml__:
+        yaml.cyaml.CParser.__init__(loader, text)
+    else:
+        yaml.reader.Reader.__init__(loader, text)
+        yaml.scanner.Scanner.__init__(loader)
+        yaml.parser.Parser.__init__(loader)
+
+
+#: where YAML events come from: libyaml's C parser when PyYAML has it (five times faster on a
+#: large file), else PyYAML's own; nodes are always built by PyYAML's Composer, bounded below
+_EVENTS: tuple[type, ...] = (
+    (yaml.cyaml.CParser,)
+    if yaml.__with_libyaml__
+    else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser)
+)
+
+
+class _MissionLoader(
+    yaml.composer.Composer, *_EVENTS, yaml.constructor.SafeConstructor, yaml.resolver.Resolver
+):  # type: ignore[misc]
+    """PyYAML's safe loader with bounds, so that no document of a few bytes costs minutes.
 
     An alias repeats its anchor's whole node, and the validation walks every repeat: ten aliases
     of ten aliases of ... (a "billion laughs" bomb) would take forever. So anchors and aliases
@@ -627,7 +648,10 @@ class _MissionLoader(yaml.SafeLoader):
     """
 
     def __init__(self, text: str) -> None:
-        super().__init__(text)
+        _start_events(self, text)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
         self._depth = 0
         self._nodes = 0
         self._open_anchors: set[str] = set()

@@ -105,3 +105,17 @@ def test_bad_kind_and_parameters_raise_value_errors():
         generate("maze", 1, loop_fraction=2.0)
     with pytest.raises(ValueError, match="rows must be an integer"):
         generate("roadmap", 1, rows=40.5)
+
+
+@pytest.mark.parametrize(
+    ("kind", "params", "words"),
+    [
+        ("maze", dict(rows=100001, cols=100001), "100001x100001 cells exceeds the limit"),
+        ("roadmap", dict(rows=2000, cols=2000), "4000000 cells exceeds the limit"),
+        ("tunnel", dict(length_cells=10001), "12x10001 cells exceeds the limit"),
+        ("tunnel", dict(vehicles=10**9), "vehicles and vehicle_length_cells must be <="),
+    ],
+)
+def test_oversized_maps_are_refused_before_allocating(kind, params, words):
+    with pytest.raises(ValueError, match=words):
+        generate(kind, 1, **params)

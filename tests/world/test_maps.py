@@ -65,3 +65,30 @@ def test_map_errors_name_file_line_and_problem(tmp_path, text, line, words):
 def test_missing_map_file_is_a_user_error(tmp_path):
     with pytest.raises(MapError, match="map file not found"):
         load_movingai(tmp_path / "nope.map")
+
+
+def test_size_limits_are_checked_at_their_edges():
+    from swarmctl.world.maps import MAX_CELLS, MAX_SIDE_CELLS, check_map_size
+
+    assert check_map_size(MAX_SIDE_CELLS, MAX_CELLS // MAX_SIDE_CELLS) is None
+    assert check_map_size(1000, 1000) is None
+    assert "a side" in check_map_size(3, MAX_SIDE_CELLS + 1)
+    assert f"exceeds the limit of {MAX_CELLS} cells" in check_map_size(1000, 1001)
+
+
+def test_a_50_mb_row_is_refused_after_reading_a_few_bytes(tmp_path):
+    import tracemalloc
+
+    path = tmp_path / "wide.map"
+    with path.open("wb") as fh:
+        fh.write(HEADER.encode())
+        for _ in range(50):
+            fh.write(b"." * (1 << 20))
+    tracemalloc.start()
+    try:
+        with pytest.raises(MapError, match=r"wide.map:5: row has more than 6 characters"):
+            load_movingai(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1 << 20
