@@ -11,6 +11,7 @@ STATUSTEXT. Times are mission seconds (``flightlog.fit_clock``). ``debrief_rende
 from __future__ import annotations
 
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
@@ -113,6 +114,41 @@ class Exploration:
     source: str
 
 
+@dataclass(frozen=True)
+class CutOff:
+    """Where a record ends that has events but no ``mission_end``: the controller was killed, or
+    the machine lost power, mid-mission. Times are mission seconds (None: no such record)."""
+
+    last_event_t_s: float
+    last_event_type: str
+    last_packet_t_s: float | None
+    last_packet_unix_s: float | None
+
+    @property
+    def utc(self) -> str | None:
+        """The last packet's wall time, ISO 8601 UTC to the millisecond."""
+        if self.last_packet_unix_s is None:
+            return None
+        stamp = datetime.fromtimestamp(self.last_packet_unix_s, UTC)
+        return stamp.isoformat(timespec="milliseconds").replace("+00:00", "Z")
+
+    @property
+    def text(self) -> str:
+        where = f"last event {self.last_event_type} at {self.last_event_t_s:.2f} s"
+        if self.last_packet_t_s is not None:
+            where += f", last packet at {self.last_packet_t_s:.2f} s ({self.utc})"
+        return f"record ends without mission_end (controller killed or power lost?): {where}"
+
+
+@dataclass(frozen=True)
+class Damage:
+    """What reading the records skipped: garbage in the tlog, broken lines in the events."""
+
+    tlog_bytes: int
+    tlog_places: int
+    event_lines: int
+
+
 @dataclass
 class Debrief:
     """Everything ``replay`` prints, writes and plots."""
@@ -127,6 +163,8 @@ class Debrief:
     grid: GridTie | None
     exploration: Exploration | None
     end_t_s: float
+    cut_off: CutOff | None = None
+    damage: Damage = Damage(0, 0, 0)
 
 
 def build_debrief(flight: Flight) -> Debrief:
@@ -147,9 +185,22 @@ def build_debrief(flight: Flight) -> Debrief:
     )
     mission = next((e for e in flight.events if e["type"] == "mission_start"), None)
     totals = _totals(flight, uavs, exploration, end_t)
+    cut = cut_off(flight, clock)
+    notes = list(flight.notes)
+    if cut is not None:
+        notes.append(cut.text)
+        at = max(cut.last_event_t_s, cut.last_packet_t_s or cut.last_event_t_s)
+        timeline.append(TimelineEntry(at, "cut_off", "record ends here: no mission end"))
+        timeline.sort(key=lambda e: e.t_s)
+        end_t = max(end_t, at)
+    damage = Damage(
+        sum(n for _, n in flight.tlog_skipped),
+        len(flight.tlog_skipped),
+        len(flight.events_skipped),
+    )
     return Debrief(
         flight.files,
-        list(flight.notes),
+        notes,
         mission,
         timeline,
         uavs,
@@ -158,6 +209,23 @@ def build_debrief(flight: Flight) -> Debrief:
         tie,
         exploration,
         end_t,
+        cut,
+        damage,
+    )
+
+
+def cut_off(flight: Flight, clock: Clock) -> CutOff | None:
+    """Where the record stops if it has events but no ``mission_end`` (None otherwise, and for a
+    tlog alone, which cannot say whether its mission ended)."""
+    if not flight.events or any(e["type"] == "mission_end" for e in flight.events):
+        return None
+    last = flight.events[-1]
+    unix = flight.packets[-1].t_unix_s if flight.packets else None
+    return CutOff(
+        round(_event_time(last, clock), 3),
+        str(last["type"]),
+        None if unix is None else round(clock.mission_s(unix), 3),
+        unix,
     )
 
 
@@ -298,12 +366,9 @@ def _event_timeline(events: list[dict[str, Any]], clock: Clock) -> list[Timeline
         text = _event_text(e)
         if text is not None and is_num(e.get("t")):
             uav = e.get("uav")
-            t = float(e["t"])
-            if t == 0.0 and is_num(e.get("wall")):
-                t = min(0.0, clock.mission_s(float(e["wall"])))
             out.append(
                 TimelineEntry(
-                    t,
+                    _event_time(e, clock),
                     e["type"],
                     text,
                     str(uav) if uav is not None else None,
@@ -311,6 +376,15 @@ def _event_timeline(events: list[dict[str, Any]], clock: Clock) -> list[Timeline
                 )
             )
     return out
+
+
+def _event_time(e: dict[str, Any], clock: Clock) -> float:
+    """An event's mission time; one stamped before the clock ran (t = 0) is placed by its wall
+    time, so it sorts among the tlog's preflight packets."""
+    t = float(e["t"]) if is_num(e.get("t")) else 0.0
+    if t == 0.0 and is_num(e.get("wall")):
+        t = min(0.0, clock.mission_s(float(e["wall"])))
+    return t
 
 
 def _scan_of(msg: Any) -> tuple[Scan, SensorModel] | None:

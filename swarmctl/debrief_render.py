@@ -76,6 +76,19 @@ def to_json(d: Debrief) -> dict[str, Any]:
             "events": d.files.events.name if d.files.events else None,
             "report": d.files.report.name if d.files.report else None,
             "notes": d.notes,
+            "skipped": {
+                "tlog_bytes": d.damage.tlog_bytes,
+                "tlog_places": d.damage.tlog_places,
+                "event_lines": d.damage.event_lines,
+            },
+            "cut_off": None
+            if d.cut_off is None
+            else {
+                "last_event_t": d.cut_off.last_event_t_s,
+                "last_event_type": d.cut_off.last_event_type,
+                "last_packet_t": d.cut_off.last_packet_t_s,
+                "last_packet_utc": d.cut_off.utc,
+            },
         },
         "mission": None
         if d.mission is None

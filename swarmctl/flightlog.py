@@ -1,8 +1,9 @@
 """A recorded flight as read from disk: locate the records, decode the tlog, read the events.
 
 Input is a flight folder written by ``swarmctl fly`` (``flight.tlog``, ``events.jsonl``,
-``report.json``) or a lone ``.tlog``. Truncated records are read up to the last whole record and
-``Flight.notes`` says where reading stopped.
+``report.json``) or a lone ``.tlog``. Truncated records are read up to the last whole record,
+garbage inside the tlog and broken event lines are skipped, and ``Flight.notes`` says where
+reading stopped and what was skipped.
 
 Also what ties the records together: the mission clock (``fit_clock``: tlog stamps mapped onto
 the events' mission seconds, so packets before the mission clock started get negative times;
@@ -57,7 +58,7 @@ class Packet:
 
 @dataclass
 class Flight:
-    """A flight's records as read from disk, with what was cut off."""
+    """A flight's records as read from disk, with what was cut off or skipped as unreadable."""
 
     files: FlightFiles
     packets: list[Packet]
@@ -65,6 +66,8 @@ class Flight:
     events: list[dict[str, Any]]
     report: dict[str, Any] | None
     notes: list[str] = field(default_factory=list)
+    tlog_skipped: list[tuple[int, int]] = field(default_factory=list)  # (byte offset, length)
+    events_skipped: list[int] = field(default_factory=list)  # line numbers
 
 
 def locate(path: str | Path) -> FlightFiles:
@@ -128,6 +131,7 @@ def load_flight(path: str | Path) -> Flight:
     notes: list[str] = []
     packets: list[Packet] = []
     undecodable = 0
+    tlog_skipped: list[tuple[int, int]] = []
     if files.tlog is not None:
         try:
             scan: TlogScan = read_tlog(files.tlog)
@@ -135,6 +139,14 @@ def load_flight(path: str | Path) -> Flight:
             raise UserError(f"{files.tlog}: {exc}") from None
         except OSError as exc:
             raise UserError(f"{files.tlog}: cannot read ({exc.strerror})") from None
+        tlog_skipped = scan.skipped
+        inside = [(off, n) for off, n in scan.skipped if off != scan.stopped_at]
+        if inside:
+            notes.append(
+                f"{files.tlog.name}: skipped {sum(n for _, n in inside)} unreadable bytes in "
+                f"{len(inside)} places (first at byte {inside[0][0]}), resuming at the next "
+                f"valid packet each time"
+            )
         if scan.stopped_at is not None:
             notes.append(
                 f"{files.tlog.name}: stopped at byte {scan.stopped_at} of {scan.size} "
@@ -144,14 +156,24 @@ def load_flight(path: str | Path) -> Flight:
         if undecodable:
             notes.append(f"{files.tlog.name}: {undecodable} packets did not decode (ignored)")
     events: list[dict[str, Any]] = []
+    events_skipped: list[int] = []
     if files.events is not None:
         try:
             escan: EventScan = read_events(files.events)
         except OSError as exc:
             raise UserError(f"{files.events}: cannot read ({exc.strerror})") from None
+        if not escan.events and not packets and (escan.skipped or escan.stopped_at_line):
+            line, reason = (escan.skipped or [(escan.stopped_at_line, escan.reason)])[0]
+            raise UserError(f"{files.events}:{line}: not an events log ({reason})")
+        events_skipped = [line for line, _ in escan.skipped]
+        if escan.skipped:
+            shown = ", ".join(str(n) for n in events_skipped[:5])
+            more = ", ..." if len(events_skipped) > 5 else ""
+            notes.append(
+                f"{files.events.name}: skipped {len(escan.skipped)} broken lines "
+                f"(line {shown}{more}: {escan.skipped[0][1]}); the events after them are kept"
+            )
         if escan.stopped_at_line is not None:
-            if not escan.events and escan.stopped_at_line == 1 and not packets:
-                raise UserError(f"{files.events}:1: not an events log ({escan.reason})")
             notes.append(
                 f"{files.events.name}: stopped at line {escan.stopped_at_line} ({escan.reason}); "
                 f"{len(escan.events)} whole events read"
@@ -161,7 +183,7 @@ def load_flight(path: str | Path) -> Flight:
         where = files.tlog if files.tlog is not None else files.events
         raise UserError(f"{where}: empty flight record (no packets, no events)")
     report = _read_report(files.report, notes)
-    return Flight(files, packets, undecodable, events, report, notes)
+    return Flight(files, packets, undecodable, events, report, notes, tlog_skipped, events_skipped)
 
 
 def _read_report(path: Path | None, notes: list[str]) -> dict[str, Any] | None:

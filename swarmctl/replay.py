@@ -58,11 +58,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     flight = flightlog.load_flight(args.flight)
-    for note in flight.notes:
-        print(f"swarmctl replay: warning: {note}", file=sys.stderr)
     if args.to is not None:
+        _warn(flight.notes)
         return _rebroadcast(flight, args.to, args.rate)
     d = debrief.build_debrief(flight)
+    _warn(d.notes)  # the reading notes, and where a record was cut off
     out = args.out if args.out is not None else flight.files.folder
     written = _write(d, out, figures_too=not args.no_figures, animate=args.animate)
     if args.json:
@@ -73,6 +73,11 @@ def run(args: argparse.Namespace) -> int:
         print(debrief_render.to_markdown(d), end="")
         print("\nwrote " + ", ".join(str(p) for p in written))
     return 0
+
+
+def _warn(notes: list[str]) -> None:
+    for note in notes:
+        print(f"swarmctl replay: warning: {note}", file=sys.stderr)
 
 
 def _write(d: debrief.Debrief, out: Path, figures_too: bool, animate: bool) -> list[Path]:
