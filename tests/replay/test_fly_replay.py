@@ -71,3 +71,43 @@ def test_mavlogdump_reads_a_flown_tlog_whole(flown):
     )
     counts = Counter(json.loads(line)["meta"]["type"] for line in proc.stdout.splitlines() if line)
     assert counts == expected
+
+
+@pytest.mark.slow
+def test_a_flown_record_cut_mid_flight_and_garbled_is_read_and_said_cut_off(
+    flown, tmp_path, capsys
+):
+    """The flown record as a kill mid-search leaves it (events and tlog up to the same moment,
+    the last tlog record half written, no report), with garbage every 2 KB of the tlog."""
+    import numpy as np
+
+    folder = tmp_path / "killed"
+    folder.mkdir()
+    lines = (flown / "events.jsonl").read_text().splitlines(keepends=True)
+    events = [json.loads(line) for line in lines]
+    half = next(i for i, e in enumerate(events) if e["type"] == "arrived" and e["step"] >= 10)
+    (folder / "events.jsonl").write_text("".join(lines[: half + 1]))
+    records = read_tlog(flown / "flight.tlog").records
+    kept = [r for r in records if r.t_unix_s <= events[half]["wall"]]
+    data = (flown / "flight.tlog").read_bytes()[: kept[-1].offset + 8 + len(kept[-1].packet) + 5]
+    rng = np.random.default_rng(3)
+    garbled, places = bytearray(), 0
+    for start in range(0, len(data), 2048):
+        if start:
+            garbled += rng.integers(0, 256, int(rng.integers(8, 48)), dtype=np.uint8).tobytes()
+            places += 1
+        garbled += data[start : start + 2048]
+    (folder / "flight.tlog").write_bytes(bytes(garbled))
+    capsys.readouterr()
+    assert cli.main(["replay", str(folder), "--json", "--no-figures"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["totals"]["packets"] >= len(kept) - places
+    assert doc["records"]["skipped"]["tlog_places"] >= 1
+    cut = doc["records"]["cut_off"]
+    assert cut["last_event_type"] == "arrived"
+    assert cut["last_event_t"] == pytest.approx(events[half]["t"], abs=1e-3)
+    assert cut["last_packet_t"] is not None and cut["last_packet_t"] > 0
+    assert any(
+        n.startswith("flight.tlog: stopped at byte") and "(truncated" in n
+        for n in doc["records"]["notes"]
+    )
