@@ -161,12 +161,13 @@ def read_tlog(path: str | Path) -> TlogScan:
     records: list[TlogRecord] = []
     skipped: list[tuple[int, int]] = []
     pos, last_stamp = 0, None
+    ahead: int | str | None = _record_end(data, 0, None)  # the record at pos, framed
     while pos < len(data):
-        end = _record_end(data, pos, last_stamp)
+        end = ahead
         if isinstance(end, int):
             (stamp,) = _STAMP.unpack_from(data, pos)
-            confirmed = end == len(data) or _record_end(data, end, stamp) is not None
-            if confirmed or _checksum_ok(data[pos + 8 : end]):
+            ahead = _record_end(data, end, stamp) if end < len(data) else None
+            if end == len(data) or ahead is not None or _checksum_ok(data[pos + 8 : end]):
                 records.append(TlogRecord(stamp / 1e6, pos, data[pos + 8 : end]))
                 pos, last_stamp = end, stamp
                 continue
@@ -180,6 +181,7 @@ def read_tlog(path: str | Path) -> TlogScan:
             return TlogScan(records, len(data), pos, "unreadable bytes to the end", skipped)
         skipped.append((pos, resume - pos))
         pos = resume
+        ahead = _record_end(data, pos, last_stamp)
     return TlogScan(records, len(data), skipped=skipped)
 
 

@@ -429,6 +429,8 @@ def test_the_corpus_is_large_and_every_case_distinct():
     assert len(CASES) >= 40
     assert len({c.id for c in CASES}) == len(CASES)
     assert len({c.line for c in CASES}) == len(CASES)
+    doc = (Path(__file__).parents[2] / "docs" / "mission-format.md").read_text(encoding="utf-8")
+    assert f"drives {len(CASES)} malformed missions and maps" in " ".join(doc.split())
 
 
 def _write(folder: Path, files: dict[str, Content]) -> None:
