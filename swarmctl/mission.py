@@ -175,6 +175,9 @@ _HAZARD_KEYS = {
 
 KeyPath = tuple[str | int, ...]
 
+#: highest vehicle system id: MAVLink ids are 1..255 and the controller is 255
+#: (``fleet.link``'s ``source_system``), whose own packets the fleet never takes for a vehicle's
+MAX_VEHICLE_SYSID = 254
 #: OBSTACLE_DISTANCE's distances are uint16 centimetres (MAVLink common.xml)
 _UINT16_MAX = 65535
 
@@ -446,6 +449,12 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
     items = _list(doc, value, ("fleet",))
     if not items:
         doc.fail(("fleet",), "the fleet needs at least one UAV")
+    if len(items) > MAX_VEHICLE_SYSID:
+        doc.fail(
+            ("fleet",),
+            f"{len(items)} UAVs: at most {MAX_VEHICLE_SYSID}, one MAVLink system id each "
+            f"(255 is the controller's)",
+        )
     fleet: list[FleetEntry] = []
     ids: dict[str, int] = {}
     starts: dict[Cell, int] = {}
@@ -468,7 +477,7 @@ def _fleet(doc: _Doc, value: object, walls: np.ndarray) -> tuple[FleetEntry, ...
             connect = _endpoint(doc, connect, path + ("connect",))
         sysid = e.get("sysid")
         if sysid is not None:
-            sysid = _integer(doc, sysid, path + ("sysid",), lo=1, hi=255)
+            sysid = _integer(doc, sysid, path + ("sysid",), lo=1, hi=MAX_VEHICLE_SYSID)
             if sysid in sysids:
                 doc.fail(
                     path + ("sysid",), f"duplicate sysid {sysid} (also fleet[{sysids[sysid]}])"

@@ -242,7 +242,23 @@ CASES = [
     Case(
         "sysid-256",
         **mission(
-            base("sysid: 2", "sysid: 256"), "{m}:7: fleet[1].sysid: must be in 1..255, got 256"
+            base("sysid: 2", "sysid: 256"), "{m}:7: fleet[1].sysid: must be in 1..254, got 256"
+        ),
+    ),
+    Case(
+        "sysid-255-is-the-controllers",
+        **mission(
+            base("sysid: 2", "sysid: 255"), "{m}:7: fleet[1].sysid: must be in 1..254, got 255"
+        ),
+    ),
+    Case(
+        "fleet-of-300",
+        **mission(
+            "world: {map: room.map, victims: []}\nfleet: ["
+            + ", ".join(f"{{id: u{i}, start: [1, 1]}}" for i in range(300))
+            + "]\n",
+            "{m}:2: fleet: 300 UAVs: at most 254, one MAVLink system id each (255 is the "
+            "controller's)",
         ),
     ),
     Case(

@@ -174,8 +174,8 @@ def test_load_mission_resolves_the_map_next_to_the_file(base_dir):
             "fleet[1].start: start [1, 1] already taken by fleet[0]",
         ),
         ("{id: uav2", "{id: uav1", "start: [1, 2]", "fleet[1].id: duplicate id 'uav1'"),
-        ("sysid: 2", "sysid: 0", "sysid", "fleet[1].sysid: must be in 1..255, got 0"),
-        ("sysid: 2", "sysid: 256", "sysid", "fleet[1].sysid: must be in 1..255, got 256"),
+        ("sysid: 2", "sysid: 0", "sysid", "fleet[1].sysid: must be in 1..254, got 0"),
+        ("sysid: 2", "sysid: 256", "sysid", "fleet[1].sysid: must be in 1..254, got 256"),
         ("sysid: 2", "sysid: two", "sysid", "fleet[1].sysid: expected an integer"),
         (
             "critical_fraction: 0.10",
