@@ -184,7 +184,6 @@ def build_debrief(flight: Flight) -> Debrief:
         + [0.0]
     )
     mission = next((e for e in flight.events if e["type"] == "mission_start"), None)
-    totals = _totals(flight, uavs, exploration, end_t)
     cut = cut_off(flight, clock)
     notes = list(flight.notes)
     if cut is not None:
@@ -193,6 +192,7 @@ def build_debrief(flight: Flight) -> Debrief:
         timeline.append(TimelineEntry(at, "cut_off", "record ends here: no mission end"))
         timeline.sort(key=lambda e: e.t_s)
         end_t = max(end_t, at)
+    totals = _totals(flight, uavs, exploration, end_t)
     damage = Damage(
         sum(n for _, n in flight.tlog_skipped),
         len(flight.tlog_skipped),

@@ -170,7 +170,8 @@ def load_flight(path: str | Path) -> Flight:
             shown = ", ".join(str(n) for n in events_skipped[:5])
             more = ", ..." if len(events_skipped) > 5 else ""
             notes.append(
-                f"{files.events.name}: skipped {len(escan.skipped)} broken lines "
+                f"{files.events.name}: skipped {len(escan.skipped)} broken "
+                f"line{'' if len(escan.skipped) == 1 else 's'} "
                 f"(line {shown}{more}: {escan.skipped[0][1]}); the events after them are kept"
             )
         if escan.stopped_at_line is not None:

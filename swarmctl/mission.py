@@ -634,7 +634,7 @@ def _start_events(loader: Any, text: str) -> None:
         yaml.parser.Parser.__init__(loader)
 
 
-#: where YAML events come from: libyaml's C parser when PyYAML has it (five times faster on a
+#: where YAML events come from: libyaml's C parser when PyYAML has it (several times faster on a
 #: large file), else PyYAML's own; nodes are always built by PyYAML's Composer, bounded below
 _EVENTS: tuple[type, ...] = (
     (yaml.cyaml.CParser,)

@@ -72,10 +72,10 @@ def test_one_broken_event_line_keeps_every_later_event(tmp_path, replay_cli):
     found = [e for e in doc["timeline"] if e["kind"] == "victim_found"]
     assert len(found) == 2
     assert (
-        f"events.jsonl: skipped 1 broken lines (line {broken + 1}: line is not JSON); "
+        f"events.jsonl: skipped 1 broken line (line {broken + 1}: line is not JSON); "
         "the events after them are kept"
     ) in doc["records"]["notes"]
-    assert "skipped 1 broken lines" in err
+    assert "skipped 1 broken line" in err
     read = flightlog.load_flight(flight.folder).events
     assert len(read) == len(lines) - 1
 
@@ -105,6 +105,9 @@ def test_a_record_cut_mid_flight_says_it_was_cut_off_and_where(tmp_path, replay_
     assert cut["last_packet_t"] == pytest.approx(clock.mission_s(whole[-1].t_unix_s), abs=1e-3)
     assert cut["last_packet_utc"].endswith("Z") and cut["last_packet_utc"].startswith("2025-")
     assert doc["totals"]["end_reason"] is None
+    assert doc["totals"]["mission_time_s"] == pytest.approx(
+        max(cut["last_event_t"], cut["last_packet_t"]), abs=0.01
+    )
     note = next(n for n in doc["records"]["notes"] if "without mission_end" in n)
     assert note == (
         "record ends without mission_end (controller killed or power lost?): "
