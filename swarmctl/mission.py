@@ -645,7 +645,7 @@ _EVENTS: tuple[type, ...] = (
 
 class _MissionLoader(
     yaml.composer.Composer, *_EVENTS, yaml.constructor.SafeConstructor, yaml.resolver.Resolver
-):  # type: ignore[misc]
+):
     """PyYAML's safe loader with bounds, so that no document of a few bytes costs minutes.
 
     An alias repeats its anchor's whole node, and the validation walks every repeat: ten aliases

@@ -353,3 +353,26 @@ def test_top_level_must_be_a_mapping(base_dir):
 def test_missing_mission_file(tmp_path):
     with pytest.raises(MissionError, match="mission file not found"):
         load_mission(tmp_path / "nope.yaml")
+
+
+def test_anchors_and_aliases_within_the_limits_are_allowed(base_dir):
+    text = BASE.replace(
+        "hazards: []",
+        "hazards:\n    - &fire {kind: fire, cell: [1, 4], start_s: 0, spread_cells_per_min: 1,"
+        " max_radius_cells: 2}\n    - *fire",
+    )
+    m = load(text, base_dir)
+    hazards = m.world.hazards.hazards
+    assert len(hazards) == 2 and hazards[0] == hazards[1]
+
+
+def test_the_yaml_node_limit_counts_aliases_at_their_full_size(base_dir):
+    from swarmctl.mission import MAX_YAML_NODES
+
+    wide = "[" + ", ".join(["0"] * 999) + "]"  # 1,000 nodes
+    aliases = MAX_YAML_NODES // 1000  # with the anchor itself, just past the limit
+    text = f"description: &w {wide}\nname: [{', '.join(['*w'] * aliases)}]\nworld: 1\n"
+    exc = error(text, base_dir)
+    assert str(exc) == "m.yaml:2: YAML error: aliases expand past 200000 YAML nodes (the limit)"
+    fewer = f"description: &w {wide}\nname: [{', '.join(['*w'] * (aliases - 5))}]\nworld: 1\n"
+    assert "missing required key" in str(error(fewer, base_dir))  # within: validation runs
