@@ -25,6 +25,8 @@ from swarmctl.fleet.commands import MAV_CMD_SET_MESSAGE_INTERVAL, CommandError
 DATA_STREAM_EXTENDED_STATUS = mavlink.MAV_DATA_STREAM_EXTENDED_STATUS  # SYS_STATUS, ...
 DATA_STREAM_POSITION = mavlink.MAV_DATA_STREAM_POSITION  # LOCAL_POSITION_NED, ...
 DATA_STREAM_EXTRA3 = mavlink.MAV_DATA_STREAM_EXTRA3  # EKF_STATUS_REPORT, BATTERY_STATUS, ...
+#: a stream counts as stopped after this many of its intervals without a message
+STALE_INTERVALS = 5
 
 
 @dataclass(frozen=True)
@@ -60,8 +62,10 @@ class StreamKeeper:
     """Keeps one vehicle's requested messages flowing.
 
     ``command`` sends a COMMAND_LONG and returns on ACCEPTED (raises ``CommandError``);
-    ``send_data_stream(group, rate_hz)`` sends REQUEST_DATA_STREAM. ``stale_s``: a message unheard
-    this long (wall) while the link is up is asked for again, at most every ``retry_s``.
+    ``send_data_stream(group, rate_hz)`` sends REQUEST_DATA_STREAM. A message unheard for
+    ``STALE_INTERVALS`` of its intervals (``time_scale`` vehicle seconds per wall second), and
+    at least ``stale_s`` wall, while the link is up is asked for again, at most every
+    ``retry_s``.
     """
 
     def __init__(
@@ -72,11 +76,14 @@ class StreamKeeper:
         stale_s: float,
         retry_s: float,
         on_request: Callable[[StreamStatus], None] | None = None,
+        time_scale: float = 1.0,
     ) -> None:
         self.status: dict[int, StreamStatus] = {r.msg_id: StreamStatus(r) for r in requests}
+        self._stale_s = {
+            r.msg_id: max(stale_s, STALE_INTERVALS / r.rate_hz / time_scale) for r in requests
+        }
         self._command = command
         self._send_data_stream = send_data_stream
-        self.stale_s = stale_s
         self.retry_s = retry_s
         self.on_request = on_request
         self._wake = asyncio.Event()
@@ -98,8 +105,8 @@ class StreamKeeper:
         now = time.monotonic()
         return [
             s.request.name
-            for s in self.status.values()
-            if s.last_seen_s is None or now - s.last_seen_s > self.stale_s
+            for msg_id, s in self.status.items()
+            if s.last_seen_s is None or now - s.last_seen_s > self._stale_s[msg_id]
         ]
 
     def never_heard(self) -> list[str]:
@@ -119,8 +126,8 @@ class StreamKeeper:
     async def check(self) -> None:
         """Ask for each message never asked, or unheard for ``stale_s`` and not asked lately."""
         now = time.monotonic()
-        for s in self.status.values():
-            fresh = s.last_seen_s is not None and now - s.last_seen_s <= self.stale_s
+        for msg_id, s in self.status.items():
+            fresh = s.last_seen_s is not None and now - s.last_seen_s <= self._stale_s[msg_id]
             if s.asked_s is None or (not fresh and now - s.asked_s >= self.retry_s):
                 await self._ask(s)
 

@@ -338,6 +338,7 @@ class Vehicle:
             stale_s=c.stream_stale_s,
             retry_s=c.stream_stale_s,
             on_request=self._stream_requested,
+            time_scale=c.time_scale,
         )
         await self.streams.run(lambda: self.link_ok, c.stream_check_s)
 

@@ -39,7 +39,9 @@ async def fly(options: FlyOptions) -> int:
             from swarmctl.flight.sitl import SitlFleet
 
             speedup = options.speedup or 1.0
-            async with SitlFleet(options.sitl, mission, records, speedup) as sitl:
+            async with SitlFleet(
+                options.sitl, mission, records, speedup, options.mock_faults
+            ) as sitl:
                 flown = sitl.with_endpoints()
                 fleet = _fleet(flown, None, None, speedup, options, tlog, signing)
                 return await _fly_fleet(flown, options, speedup, records, events, fleet)
@@ -84,7 +86,7 @@ def _timing(mission: Any, speedup: float, options: FlyOptions, external: bool) -
     ready = options.ready_timeout_s
     if ready is None:
         ready = EXTERNAL_READY_TIMEOUT_S if external else MOCK_READY_TIMEOUT_S
-    return LoopTiming.for_mission(mission, speedup, ready)
+    return LoopTiming.for_mission(mission, speedup, ready, external)
 
 
 def mock_tick_hz(speedup: float) -> float:

@@ -24,6 +24,8 @@ EXTERNAL_READY_TIMEOUT_S = 120.0
 #: the same for the embedded mock, which is up as soon as its sockets are
 MOCK_CONNECT_TIMEOUT_S = 10.0
 MOCK_READY_TIMEOUT_S = 30.0
+#: the least wall time an external vehicle's heartbeat or stream may pause before it counts
+EXTERNAL_FLOOR_S = 1.5
 
 
 @dataclass(frozen=True)
@@ -75,7 +77,13 @@ class LoopTiming:
     stream_stale_s: float
 
     @classmethod
-    def for_mission(cls, mission: Any, speedup: float, setup_timeout_s: float) -> LoopTiming:
+    def for_mission(
+        cls, mission: Any, speedup: float, setup_timeout_s: float, external: bool = False
+    ) -> LoopTiming:
+        """``external``: vehicles the controller does not run (SITL, airframes). A SITL run
+        faster than real time falls behind its speedup on a loaded machine, so wall-clock
+        thresholds on its heartbeat and streams keep a floor of ``EXTERNAL_FLOOR_S``."""
+        floor = EXTERNAL_FLOOR_S if external else 0.5
         step_sim_s = mission.cell_size_m / mission.flight.speed_mps
         descent_sim_s = mission.flight.altitude_m / LAND_SPEED_MPS
         return cls(
@@ -84,8 +92,8 @@ class LoopTiming:
             step_timeout_s=max(1.0, 8.0 * step_sim_s / speedup),
             perception_timeout_s=max(0.5, 20.0 / mission.flight.setpoint_rate_hz / speedup),
             setpoint_rate_hz=mission.flight.setpoint_rate_hz * speedup,
-            heartbeat_timeout_s=max(0.5, 3.0 / speedup),
+            heartbeat_timeout_s=max(floor, 3.0 / speedup),
             setup_timeout_s=setup_timeout_s,
             land_timeout_s=max(2.0, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
-            stream_stale_s=max(0.5, 3.0 / speedup),
+            stream_stale_s=max(floor, 3.0 / speedup),
         )

@@ -44,6 +44,10 @@ class _Schedule:
         return self.shaper.incoming(data, t_sim)
 
 
+def _end(fault: Any) -> float:
+    return math.inf if fault.end_s is None else fault.end_s
+
+
 def _deliver(shaped: list[tuple[float, bytes]], send: Any) -> None:
     loop = asyncio.get_running_loop()
     for delay, data in shaped:

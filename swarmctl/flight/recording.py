@@ -124,15 +124,15 @@ def _battery_figure(u: Uav) -> float | None:
 def _touchdown(u: Uav) -> str:
     """How the UAV was when the controller left it, by the autopilot's word."""
     v = u.vehicle
-    if not v.link_ok:
-        return "unknown (no link)"
     if not v.armed:
-        return "landed and disarmed" if u.state == "landed" or not v.in_air else "disarmed"
-    if v.landed:
-        return "landed, still armed"
-    if u.state == "landing":
-        return "landing when the controller left"
-    return "in the air"
+        told = "landed and disarmed" if u.state == "landed" or not v.in_air else "disarmed"
+    elif v.landed:
+        told = "landed, still armed"
+    elif u.state == "landing":
+        told = "landing when the controller left"
+    else:
+        told = "in the air"
+    return told if v.link_ok else f"{told} (last heard; link lost)"
 
 
 def _stdout() -> TextIO:

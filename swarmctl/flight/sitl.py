@@ -77,10 +77,20 @@ class SitlFleet:
     ``connect:`` and ``sysid`` set to its instance.
     """
 
-    def __init__(self, spec: SitlSpec, mission: Any, records: Path, speedup: float) -> None:
+    def __init__(
+        self,
+        spec: SitlSpec,
+        mission: Any,
+        records: Path,
+        speedup: float,
+        faults_path: Path | None = None,
+    ) -> None:
+        """``faults_path``: a fault file whose link faults a relay applies between the
+        controller and each instance (swarmctl.flight.radio); other kinds are refused."""
         self.spec = spec
         self.mission = mission
         self.speedup = speedup
+        self.faults = _link_faults(faults_path) if faults_path is not None else None
         self.instances = self._plan(records / "sitl")
         self._exit = contextlib.AsyncExitStack()
 
@@ -98,6 +108,8 @@ class SitlFleet:
                 inst.folder.mkdir(parents=True, exist_ok=True)
                 inst.process = await self._start(inst)
                 self._exit.push_async_callback(_stop, inst.process)
+                if self.faults is not None:
+                    await self._radio(inst)
             await self._attach()
         except BaseException:
             await self._exit.aclose()
@@ -200,6 +212,22 @@ class SitlFleet:
         finally:
             out.close()
 
+    async def _radio(self, inst: Instance) -> None:
+        """Route the controller's link to ``inst`` through a drill relay."""
+        from swarmctl.flight.radio import TcpRadio, UdpRadio, make_schedule
+
+        assert self.faults is not None
+        schedule = make_schedule(self.faults.faults, inst.sysid, self.speedup, self.faults.seed)
+        if self.spec.kind == "ardupilot":
+            radio: TcpRadio | UdpRadio = TcpRadio(5760 + 10 * inst.index, schedule)
+            await radio.start()
+            inst.connect = f"tcp:127.0.0.1:{radio.port}"
+        else:
+            radio = UdpRadio(14540 + inst.index, schedule)
+            await radio.start()
+            inst.connect = f"udpin:127.0.0.1:{radio.port}"
+        self._exit.push_async_callback(radio.aclose)
+
     async def _attach(self) -> None:
         from sitl_mock.attach import Attachment
         from swarmctl.fleet.endpoint import parse_endpoint
@@ -216,8 +244,23 @@ class SitlFleet:
             endpoints=[parse_endpoint(i.perception) for i in self.instances],
             mission=self.with_endpoints(),
             on_found=note,
+            on_note=note,
         )
         await self._exit.enter_async_context(attachment)
+
+
+def _link_faults(path: Path) -> Any:
+    """The fault file's schedule; only the link kinds can be played against a real SITL."""
+    from sitl_mock.faults import LINK_KINDS, load_faults
+
+    schedule = load_faults(path)
+    for fault in schedule.faults:
+        if fault.kind not in LINK_KINDS:
+            raise UserError(
+                f"{fault.where}: kind: {fault.kind} cannot be injected into a real SITL; "
+                f"with --sitl only the link faults apply ({', '.join(LINK_KINDS)})"
+            )
+    return schedule
 
 
 def _px4_ports(index: int) -> tuple[int, ...]:
