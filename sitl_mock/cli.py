@@ -14,7 +14,7 @@ import importlib
 import signal
 import sys
 
-from sitl_mock.config import AUTOPILOTS, MockConfig
+from sitl_mock.config import AUTOPILOTS, EKF_COLD_START_S, MockConfig
 from swarmctl.errors import UserError
 
 #: subcommand -> (module with add_arguments/run, one-line help); imported only when used
@@ -33,8 +33,18 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if value <= 0:
+    if not 0 < value < float("inf"):
         raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {text}")
     return value
 
 
@@ -71,6 +81,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="vehicle i sends to udp 127.0.0.1:(base-port + i); 0 = free ports",
     )
     p.add_argument("--network", help="udp:HOST:PORT: all vehicles on one socket to one endpoint")
+    p.add_argument(
+        "--gcs-base-port",
+        type=_port,
+        help="vehicle i also listens on udp 127.0.0.1:(PORT + i), a second link with its own "
+        "streams (PX4 SITL: 18570; 0 = free ports)",
+    )
+    p.add_argument(
+        "--ekf-align-s",
+        type=_non_negative,
+        default=EKF_COLD_START_S,
+        help=f"ArduPilot: simulated s until the EKF has a position (default {EKF_COLD_START_S:g}, "
+        "a cold ArduCopter SITL)",
+    )
+    p.add_argument(
+        "--heartbeat-hz", type=_positive, default=1.0, help="HEARTBEAT rate, simulated Hz"
+    )
     p.add_argument("--faults", help="fault schedule YAML (docs/sitl_mock.md)")
     p.add_argument("--signing-key-file", help="MAVLink 2 signing key: 32 raw bytes or 64 hex")
     p.add_argument("--log", help="JSON-lines file for the mock's own log")
@@ -120,6 +146,9 @@ def config_from_args(args: argparse.Namespace) -> MockConfig:
         faults=faults,
         signing_key=key,
         log_path=args.log,
+        ekf_align_s=args.ekf_align_s,
+        heartbeat_hz=args.heartbeat_hz,
+        gcs_base_port=args.gcs_base_port,
     )
 
 
@@ -133,8 +162,10 @@ async def serve(config: MockConfig) -> None:
         with contextlib.suppress(NotImplementedError):
             loop.add_signal_handler(sig, stop.set)
     async with MockFleet(config) as fleet:
-        for v, endpoint in zip(fleet.vehicles, fleet.endpoints, strict=True):
-            print(f"sysid {v.sysid} {fleet.flavour.name} {endpoint}", flush=True)
+        gcs = fleet.gcs_endpoints or [""] * len(fleet.vehicles)
+        for v, endpoint, second in zip(fleet.vehicles, fleet.endpoints, gcs, strict=True):
+            extra = f" gcs {second}" if second else ""
+            print(f"sysid {v.sysid} {fleet.flavour.name} {endpoint}{extra}", flush=True)
         await stop.wait()
 
 

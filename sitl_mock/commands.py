@@ -8,6 +8,7 @@ mission protocol through ``MissionProtocol``.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -15,9 +16,9 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from sitl_mock import mission_exec
 from sitl_mock.flavours import OFFBOARD
+from sitl_mock.kinematics import hold_at
 from sitl_mock.motion import IN_AIR_M
 from sitl_mock.setpoints import from_local_ned
-from sitl_mock.telemetry import DEFAULT_RATES_HZ
 
 if TYPE_CHECKING:
     from sitl_mock.vehicle import Vehicle
@@ -32,8 +33,8 @@ _REFUSAL_NOTE_S = 0.5
 _FORCE_MAGIC = 21196
 
 
-def receive(v: Vehicle, frame: bytes, msg: Any) -> None:
-    """Check, decode and dispatch one incoming frame (``msg`` when the link decoded it)."""
+def receive(v: Vehicle, frame: bytes, msg: Any, channel: int = 0) -> None:
+    """Check, decode, route and dispatch one frame that arrived on link ``channel``."""
     if v._guard is not None:
         reason = v._guard.check(frame)
         if reason is not None:
@@ -45,18 +46,41 @@ def receive(v: Vehicle, frame: bytes, msg: Any) -> None:
         except M.MAVError:
             return
     tsys = getattr(msg, "target_system", None)
+    tcomp = getattr(msg, "target_component", None)
+    if v.link.channels > 1:
+        _forward(v, frame, msg, channel, tsys, tcomp)
     if tsys is not None and tsys not in (0, v.sysid):
         return
-    tcomp = getattr(msg, "target_component", None)
     if tcomp is not None and tcomp not in (0, AUTOPILOT_COMPONENT):
         return
     handler = HANDLERS.get(msg.get_type())
     if handler is not None:
         v.handled += 1
+        v._reply_channel = channel
         try:
             handler(v, msg, (msg.get_srcSystem(), msg.get_srcComponent()), v.env.clock())
-        except (ValueError, OverflowError, TypeError) as exc:  # a malformed field
+        except (ValueError, OverflowError, TypeError, struct.error) as exc:  # a malformed field
             v._log("bad_message", type=msg.get_type(), error=str(exc))
+
+
+def _forward(
+    v: Vehicle, frame: bytes, msg: Any, channel: int, tsys: int | None, tcomp: int | None
+) -> None:
+    """Pass a frame on to the vehicle's other links, as both autopilots route MAVLink
+    (ArduPilot ``libraries/GCS_MAVLink/MAVLink_routing.cpp`` ``check_and_forward``; PX4
+    ``Mavlink::forward_message`` on links started with ``-f``, as PX4 SITL starts them):
+    broadcasts to every other link, a targeted message only to links its target system was
+    seen on, and nothing that is for this autopilot alone."""
+    v._routes.setdefault(msg.get_srcSystem(), set()).add(channel)
+    if tsys == v.sysid and tcomp == AUTOPILOT_COMPONENT:
+        return
+    if not tsys:
+        targets = set(range(v.link.channels))
+    else:
+        targets = v._routes.get(tsys, set())
+    for ch in targets:
+        if ch != channel:
+            v.link.send(frame, ch)
 
 
 def _refuse(v: Vehicle, reason: str, frame: bytes) -> None:
@@ -70,12 +94,18 @@ def _refuse(v: Vehicle, reason: str, frame: bytes) -> None:
 
 
 def _ack(v: Vehicle, command: int, result: int, src: tuple[int, int]) -> None:
-    v.send(M.MAVLink_command_ack_message(command, result, 0, 0, src[0], src[1]))
+    v.reply(M.MAVLink_command_ack_message(command, result, 0, 0, src[0], src[1]))
 
 
 def _on_ping(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
     if msg.target_system == 0:
-        v.send(M.MAVLink_ping_message(msg.time_usec, msg.seq, src[0], src[1]))
+        v.reply(M.MAVLink_ping_message(msg.time_usec, msg.seq, src[0], src[1]))
+
+
+def _on_request_data_stream(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+    v.streams[v._reply_channel].request_data_stream(
+        msg.req_stream_id, msg.req_message_rate, msg.start_stop, t_s
+    )
 
 
 def _on_setpoint(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
@@ -115,13 +145,13 @@ def _on_mission_set_current(v: Vehicle, msg: Any, src: tuple[int, int], t_s: flo
 
 def _on_param_list(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
     for i in range(len(v.params)):
-        _param_value(v, v.params.name_at(i))
+        _param_value(v, v.params.name_at(i), v._reply_channel)
 
 
 def _on_param_read(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
     name = v.params.name_at(msg.param_index) if msg.param_index >= 0 else _pid(msg)
     if name is not None and name in v.params:
-        _param_value(v, name)
+        _param_value(v, name, v._reply_channel)
 
 
 def _on_param_set(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
@@ -129,17 +159,22 @@ def _on_param_set(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> Non
     if name not in v.params:
         v._log("param_unknown", name=name)
         return
-    v.params.set(name, v.params.from_wire(name, msg.param_value, msg.param_type))
+    value = v.params.from_wire(name, msg.param_value, msg.param_type)
+    if not math.isfinite(value):
+        v._log("param_refused", name=name, value=str(value))
+        return
+    v.params.set(name, value)
     v._refresh_limits()
-    _param_value(v, name)
+    _param_value(v, name, None)  # a changed value goes to every link (both autopilots)
 
 
-def _param_value(v: Vehicle, name: str) -> None:
+def _param_value(v: Vehicle, name: str, channel: int | None) -> None:
     p = v.params
     v.send(
         M.MAVLink_param_value_message(
             name.encode(), p.wire_value(name), p.param_type(name), len(p), p.index_of(name)
-        )
+        ),
+        channel,
     )
 
 
@@ -177,13 +212,19 @@ def _cmd_takeoff(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -
         return FAILED
     alt = p[6]
     if not math.isfinite(alt) or (not f.takeoff_param7_amsl and alt <= 0):
-        alt = v._role("takeoff_alt")
+        alt = v._role("takeoff_alt")  # PX4: MIS_TAKEOFF_ALT; ArduPilot: PILOT_TKOFF_ALT
     elif f.takeoff_param7_amsl:
-        alt -= v.home_alt_m
-    if alt <= IN_AIR_M:
-        return DENIED
+        alt -= v.home_alt_m  # PX4 takes param7 as AMSL
     if f.takeoff_mode is not None:
         v._enter(f.mode(f.takeoff_mode))
+        if alt <= IN_AIR_M:
+            # measured on PX4 SITL: an AMSL altitude below home is accepted, the vehicle
+            # switches to TAKEOFF and stays on the ground (docs/sitl.md)
+            v._taking_off = False
+            v._target = hold_at(v.n, v.e, 0.0)
+            return ACCEPTED
+    elif alt <= IN_AIR_M:
+        return DENIED
     v._begin_takeoff(alt)
     return ACCEPTED
 
@@ -223,36 +264,38 @@ def _cmd_mission_start(v: Vehicle, p: list[float], src: tuple[int, int], t_s: fl
 
 
 def _cmd_message_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    msg_id, interval_us = _int(p[0]), p[1]
-    if msg_id not in v.telemetry.builders:
-        return DENIED
-    if interval_us == 0:
-        hz = DEFAULT_RATES_HZ.get(msg_id, 0.0)
-    else:
-        hz = 0.0 if interval_us < 0 else 1e6 / interval_us
-    v.telemetry.set_rate(msg_id, hz, t_s)
-    return ACCEPTED
+    result, text = v.streams[v._reply_channel].set_message_interval(p[0], p[1], t_s)
+    if text:
+        v.reply(M.MAVLink_statustext_message(M.MAV_SEVERITY_INFO, text.encode(), 0, 0))
+    return result
 
 
 def _cmd_get_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
     msg_id = _int(p[0])
-    iv = v.telemetry.interval_s.get(msg_id)
-    us = -1 if iv is None else int(iv * 1e6)
-    v.send(M.MAVLink_message_interval_message(msg_id, us))
+    if not 0 <= msg_id <= 0xFFFF:
+        return DENIED
+    v.reply(M.MAVLink_message_interval_message(msg_id, v.streams[v._reply_channel].interval_us(msg_id)))
     return ACCEPTED
 
 
 def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    build = v.telemetry.builders.get(_int(p[0]))
-    msg = None if build is None else build()
+    """MAV_CMD_REQUEST_MESSAGE: one message now, on this link. Unknown ids are refused
+    (PX4 ``handle_request_message_command``: DENIED; ArduPilot
+    ``handle_command_request_message``: FAILED when there is no ``ap_message``)."""
+    msg_id = _int(p[0])
+    policy = v.flavour.streams
+    refused = FAILED if policy.groups is not None else DENIED
+    if not math.isfinite(p[0]) or not policy.known(msg_id) and msg_id != M.MAVLINK_MSG_ID_HEARTBEAT:
+        return refused
+    msg = v.telemetry.build(msg_id)
     if msg is None:
-        return DENIED
-    v.send(msg)
+        return refused
+    v.reply(msg)
     return ACCEPTED
 
 
 def _cmd_capabilities(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    v.send(v.telemetry.autopilot_version())
+    v.reply(v.telemetry.autopilot_version())
     return ACCEPTED
 
 
@@ -289,6 +332,7 @@ HANDLERS: dict[str, Callable[[Vehicle, Any, tuple[int, int], float], None]] = {
     "PARAM_REQUEST_LIST": _on_param_list,
     "PARAM_REQUEST_READ": _on_param_read,
     "PARAM_SET": _on_param_set,
+    "REQUEST_DATA_STREAM": _on_request_data_stream,
     "MISSION_SET_CURRENT": _on_mission_set_current,
     **{
         k: _on_mission

@@ -7,6 +7,9 @@ from pathlib import Path
 from typing import Any
 
 AUTOPILOTS = ("px4", "ardupilot")
+#: simulated seconds a cold ArduCopter SITL needs before its EKF has a position (measured,
+#: docs/sitl.md)
+EKF_COLD_START_S = 40.0
 
 
 @dataclass
@@ -26,7 +29,15 @@ class MockConfig:
             anything not correctly signed.
         log_path: JSON-lines file for the mock's own log (refusals, faults, events) or None.
         tick_hz: physics ticks per wall second; telemetry rates are capped at this rate.
-        ekf_align_s: ArduPilot flavour: simulated seconds after boot before the EKF has a position.
+        ekf_align_s: ArduPilot flavour: simulated seconds after boot before the EKF has a position
+            (EKF_STATUS_REPORT without POS_HORIZ_ABS, CONST_POS_MODE set, NAV_TAKEOFF refused).
+            The real ArduCopter SITL takes about 40 s from a cold start (``EKF_COLD_START_S``,
+            the ``sitl-mock`` default); in-process fleets default to 5 s to keep flights short.
+        heartbeat_hz: HEARTBEAT rate in simulated Hz (1.0 = the real autopilots); lower it so
+            heartbeats are as slow in wall time as the real 1 Hz at a high speedup.
+        gcs_base_port: when set, vehicle i also listens on udp HOST:(gcs_base_port + i) (0 =
+            free ports) as its second MAVLink link, with its own stream rates: PX4 SITL's
+            ground-station port (18570+i, normal mode) or ArduPilot's second serial port.
         cell_size_m: grid cell edge used without a mission (open space).
         host: address vehicles send to in per-vehicle mode.
     """
@@ -44,6 +55,8 @@ class MockConfig:
     ekf_align_s: float = 5.0
     cell_size_m: float = 2.0
     host: str = "127.0.0.1"
+    heartbeat_hz: float = 1.0
+    gcs_base_port: int | None = None
 
     def __post_init__(self) -> None:
         if self.autopilot not in AUTOPILOTS:
@@ -54,5 +67,9 @@ class MockConfig:
             raise ValueError(f"speedup must be positive, got {self.speedup}")
         if self.tick_hz <= 0:
             raise ValueError(f"tick_hz must be positive, got {self.tick_hz}")
+        if not self.heartbeat_hz > 0:
+            raise ValueError(f"heartbeat_hz must be positive, got {self.heartbeat_hz}")
+        if not self.ekf_align_s >= 0:
+            raise ValueError(f"ekf_align_s must be 0 or more, got {self.ekf_align_s}")
         if self.signing_key is not None and len(self.signing_key) != 32:
             raise ValueError("signing key must be 32 bytes")

@@ -2,7 +2,8 @@
 
 Offboard loss (PX4: hold; ArduPilot: velocity to zero, position kept), battery drain and the
 flavour's battery levels with their actions, a depleted battery in the air (out of the mission),
-and auto-disarm on the ground (after landing, or without takeoff).
+auto-disarm on the ground (after landing, or without takeoff), and PX4 SIH's battery that
+recharges while disarmed (at the rate it drains).
 """
 
 from __future__ import annotations
@@ -36,21 +37,24 @@ def apply(v: Vehicle, t_s: float, dt: float) -> None:
                 if v._target is v._sp:
                     v._target = _zero_velocity(v._target)
                     v._log("failsafe", kind="guided_velocity_timeout")
-    if v.armed:
-        drain = dt / v.env.battery_capacity_s
-        v.battery_fraction = max(0.0, v.battery_fraction - drain)
-        _battery(v)
-        if v.battery_fraction <= 0.0 and v.in_air:
-            v._go_out("battery depleted")
-            return
-        if v.in_air:
-            v._flown = True
-            v._ground_s = 0.0
-        else:
-            v._ground_s += dt
-            limit = v._role("disarm_land_s" if v._flown else "disarm_preflight_s")
-            if limit > 0 and v._ground_s >= limit and not _wants_climb(v):
-                v._disarm("landed" if v._flown else "auto-disarm: no takeoff")
+    if not v.armed:
+        if f.battery_refills_disarmed and v.battery_fraction < 1.0:
+            v.set_battery_fraction(v.battery_fraction + dt / v.env.battery_capacity_s)
+        return
+    drain = dt / v.env.battery_capacity_s
+    v.battery_fraction = max(0.0, v.battery_fraction - drain)
+    _battery(v)
+    if v.battery_fraction <= 0.0 and v.in_air:
+        v._go_out("battery depleted")
+        return
+    if v.in_air:
+        v._flown = True
+        v._ground_s = 0.0
+    else:
+        v._ground_s += dt
+        limit = v._role("disarm_land_s" if v._flown else "disarm_preflight_s")
+        if limit > 0 and v._ground_s >= limit and not _wants_climb(v):
+            v._disarm("landed" if v._flown else "auto-disarm: no takeoff")
 
 
 def _wants_climb(v: Vehicle) -> bool:

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl_mock.streams import ARDUPILOT_STREAMS, PX4_STREAMS, StreamPolicy
+
 CUSTOM = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 _STAB = mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
 _GUIDED = mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
@@ -77,6 +79,11 @@ class Flavour:
     #: role -> (parameter, scale to SI units)
     roles: dict[str, tuple[str, float]]
     battery: tuple[BatteryAction, ...]
+    streams: StreamPolicy  # telemetry per link: defaults and what requests do
+    announces_home: bool  # ArduPilot: HOME_POSITION + GPS_GLOBAL_ORIGIN once, when the EKF has them
+    battery_unknown_s: float  # SYS_STATUS battery_remaining is -1 until then (simulated s)
+    battery_refills_disarmed: bool  # PX4 SIH battery simulator recharges while disarmed
+    landed_disarm_text: str  # STATUSTEXT of the auto-disarm after landing
     params: dict[str, float] = field(default_factory=dict)
     int_params: frozenset[str] = frozenset()
 
@@ -156,6 +163,14 @@ PX4 = Flavour(
         BatteryAction("critical", "BAT_CRIT_THR", "rtl"),
         BatteryAction("emergency", "BAT_EMERGEN_THR", "land"),
     ),
+    streams=PX4_STREAMS,
+    announces_home=False,  # HOME_POSITION / GPS_GLOBAL_ORIGIN are default streams instead
+    battery_unknown_s=0.0,
+    # src/modules/simulation/battery_simulator/BatterySimulator.cpp (Run): discharges while
+    # armed, recharges while disarmed
+    battery_refills_disarmed=True,
+    # measured on PX4 SITL SIH (docs/sitl.md); commander's auto-disarm after COM_DISARM_LAND
+    landed_disarm_text="Disarmed by landing",
     params={
         "MAV_SYS_ID": 1,
         "MIS_TAKEOFF_ALT": 2.5,
@@ -239,6 +254,13 @@ ARDUPILOT = Flavour(
             action_codes=("warn", "land", "rtl"),
         ),
     ),
+    streams=ARDUPILOT_STREAMS,
+    announces_home=True,
+    # measured on ArduCopter SITL: SYS_STATUS reports -1 % until the battery monitor starts
+    # (docs/sitl.md); the mock's "a few seconds" is 3 s simulated
+    battery_unknown_s=3.0,
+    battery_refills_disarmed=False,
+    landed_disarm_text="Disarmed (landed)",  # the mock's wording, not ArduPilot's
     params={
         "MAV_SYSID": 1,
         "WPNAV_SPEED": 500.0,
@@ -252,7 +274,7 @@ ARDUPILOT = Flavour(
         "RTL_ALT": 1000.0,
         "GUID_TIMEOUT": 3.0,
         "DISARM_DELAY": 10.0,
-        "LAND_DISARM_DELAY": 1.0,
+        "LAND_DISARM_DELAY": 2.0,  # measured: LAND disarms ~2 s after touchdown (docs/sitl.md)
         "FS_BATT_ENABLE": 2,
         "BATT_FS_CRT_ACT": 1,
         "BATT_LOW_FRAC": 0.15,

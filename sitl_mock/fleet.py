@@ -47,6 +47,8 @@ class MockFleet:
         vehicles: the ``Vehicle`` objects, in fleet order.
         endpoints: per vehicle, the pymavlink connection string a client listens on
             (``udpin:HOST:PORT``; with ``network`` the same string for all).
+        gcs_endpoints: with ``gcs_base_port``, per vehicle the connection string of its second
+            link, the port it listens on (``udpout:HOST:PORT``), else empty.
         on_tick: callbacks ``fn(t_sim)`` run after every physics tick.
         world / mission / speedup: what the fleet simulates.
     """
@@ -62,13 +64,15 @@ class MockFleet:
         self.ticks = 0
         self.sent = 0
         self._t0: float | None = None
-        self._ports: list[UdpPort] = []
+        self._ports: list[UdpPort] = []  # every socket, for closing
+        self._links: list[list[UdpPort]] = []  # per vehicle, per link (channel)
         self._task: asyncio.Task[None] | None = None
         self._log_file: IO[str] | None = None
         self._network = parse_network(config.network) if config.network else None
         self.vehicles: list[Vehicle] = self._build_vehicles()
         self._by_sysid = {v.sysid: v for v in self.vehicles}
         self.endpoints: list[str] = []
+        self.gcs_endpoints: list[str] = []
 
     # -- construction ----------------------------------------------------------------------
     def _build_vehicles(self) -> list[Vehicle]:
@@ -104,6 +108,8 @@ class MockFleet:
         env = VehicleEnv(
             **env_kw,
             ekf_align_s=cfg.ekf_align_s,
+            heartbeat_hz=cfg.heartbeat_hz,
+            links=1 if cfg.gcs_base_port is None else 2,
             signing_key=cfg.signing_key,
             clock=self.clock,
             log=self.log,
@@ -113,11 +119,10 @@ class MockFleet:
             vehicles.append(Vehicle(sysid, start, self.flavour, env, self._sender(i)))
         return vehicles
 
-    def _sender(self, index: int) -> Callable[[bytes], None]:
-        def send(data: bytes) -> None:
-            ports = self._ports
-            if ports:
-                ports[0 if self._network else index].send(data)
+    def _sender(self, index: int) -> Callable[[int, bytes], None]:
+        def send(channel: int, data: bytes) -> None:
+            if self._links:
+                self._links[index][channel].send(data)
                 self.sent += 1
 
         return send
@@ -180,16 +185,29 @@ class MockFleet:
             port = UdpPort(self._network, self._route_network)
             await port.open(self._network[0])
             self._ports = [port]
+            self._links = [[port] for _ in self.vehicles]
             self.endpoints = [f"udpin:{self._network[0]}:{self._network[1]}"] * len(self.vehicles)
+        else:
+            n = len(self.vehicles)
+            base = self.config.base_port
+            targets = free_udp_ports(host, n) if base == 0 else [base + i for i in range(n)]
+            for v, target in zip(self.vehicles, targets, strict=True):
+                port = UdpPort((host, target), v.link.deliver)
+                await port.open(host)
+                self._ports.append(port)
+                self._links.append([port])
+            self.endpoints = [f"udpin:{host}:{t}" for t in targets]
+        gcs_base = self.config.gcs_base_port
+        if gcs_base is None:
             return
         n = len(self.vehicles)
-        base = self.config.base_port
-        targets = free_udp_ports(host, n) if base == 0 else [base + i for i in range(n)]
-        for v, target in zip(self.vehicles, targets, strict=True):
-            port = UdpPort((host, target), v.link.deliver)
-            await port.open(host)
+        listen = free_udp_ports(host, n) if gcs_base == 0 else [gcs_base + i for i in range(n)]
+        for v, links, port_no in zip(self.vehicles, self._links, listen, strict=True):
+            port = UdpPort(None, lambda frame, msg, v=v: v.link.deliver(frame, msg, 1))
+            await port.open(host, port_no)
             self._ports.append(port)
-        self.endpoints = [f"udpin:{host}:{t}" for t in targets]
+            links.append(port)
+        self.gcs_endpoints = [f"udpout:{host}:{p}" for p in listen]
 
     def _route_network(self, frame: bytes, msg: Any) -> None:
         tsys = getattr(msg, "target_system", 0) if msg is not None else 0
@@ -213,8 +231,8 @@ class MockFleet:
             last = t
             blocked = world.blocked_at(t) if world is not None else None
             for v in self.vehicles:
-                for msg in v.step(t, dt, blocked):
-                    v.send(msg)
+                for channel, msg in v.step(t, dt, blocked):
+                    v.send(msg, channel)
             for fn in self.on_tick:
                 fn(t)
             self.ticks += 1
@@ -239,6 +257,7 @@ class MockFleet:
         for p in self._ports:
             p.close()
         self._ports = []
+        self._links = []
         if self._log_file is not None:
             self._log_file.close()
             self._log_file = None

@@ -47,42 +47,50 @@ class Packer:
 
 
 class VehicleLink:
-    """One vehicle's view of its link: sends through the shaper, delivers frames to a receiver."""
+    """One vehicle's links (its MAVLink channels, one per port): every datagram in or out passes
+    the shaper (faults act on the vehicle's whole radio), then goes to one channel or to all."""
 
-    def __init__(self, send_raw: Callable[[bytes], None], clock: Callable[[], float]) -> None:
+    def __init__(self, send_raw: Callable[[int, bytes], None], clock: Callable[[], float]) -> None:
         self.shaper: Shaper | None = None
         self._send_raw = send_raw
         self._clock = clock
-        self.receiver: Callable[[bytes, Any], None] | None = None
+        self.channels = 1
+        self.receiver: Callable[[bytes, Any, int], None] | None = None
         self.sent_packets = 0
         self.received_packets = 0
 
-    def send(self, data: bytes) -> None:
+    def send(self, data: bytes, channel: int | None = None) -> None:
+        """Send on ``channel`` (None: on every channel)."""
+        targets = range(self.channels) if channel is None else (channel,)
+        for ch in targets:
+            self._send_one(ch, data)
+
+    def _send_one(self, channel: int, data: bytes) -> None:
         self.sent_packets += 1
         if self.shaper is None:
-            self._send_raw(data)
+            self._send_raw(channel, data)
             return
         loop = asyncio.get_running_loop()
         for delay, d in self.shaper.outgoing(data, self._clock()):
             if delay <= 0:
-                self._send_raw(d)
+                self._send_raw(channel, d)
             else:
-                loop.call_later(delay, self._send_raw, d)
+                loop.call_later(delay, self._send_raw, channel, d)
 
-    def deliver(self, frame: bytes, msg: Any) -> None:
-        """A frame for this vehicle arrived (``msg`` is its decoding, or None if undecodable)."""
+    def deliver(self, frame: bytes, msg: Any, channel: int = 0) -> None:
+        """A frame arrived on ``channel`` (``msg`` is its decoding, or None if undecodable)."""
         self.received_packets += 1
         if self.receiver is None:
             return
         if self.shaper is None:
-            self.receiver(frame, msg)
+            self.receiver(frame, msg, channel)
             return
         loop = asyncio.get_running_loop()
         for delay, d in self.shaper.incoming(frame, self._clock()):
             if delay <= 0:
-                self.receiver(d, None if d != frame else msg)
+                self.receiver(d, None if d != frame else msg, channel)
             else:
-                loop.call_later(delay, self.receiver, d, None)
+                loop.call_later(delay, self.receiver, d, None, channel)
 
 
 class _Datagrams(asyncio.DatagramProtocol):
@@ -101,20 +109,20 @@ class _Datagrams(asyncio.DatagramProtocol):
 
 
 class UdpPort:
-    """One UDP socket on an ephemeral local port that talks to ``remote`` and then answers
-    whoever talks to it (like PX4's udp link), routing decoded frames with ``route``."""
+    """One UDP socket that talks to ``remote`` (None: nobody until a peer talks) and then
+    answers whoever talks to it (like PX4's udp link), routing decoded frames with ``route``."""
 
-    def __init__(self, remote: Address, route: Callable[[bytes, Any], None]) -> None:
+    def __init__(self, remote: Address | None, route: Callable[[bytes, Any], None]) -> None:
         self.remote = remote
         self._route = route
         self._proto: _Datagrams | None = None
         self._parser = mavlink.MAVLink(None)
         self.datagrams_in = 0
 
-    async def open(self, bind_host: str) -> None:
+    async def open(self, bind_host: str, bind_port: int = 0) -> None:
         loop = asyncio.get_running_loop()
         _, proto = await loop.create_datagram_endpoint(
-            lambda: _Datagrams(self._on_datagram), local_addr=(bind_host, 0)
+            lambda: _Datagrams(self._on_datagram), local_addr=(bind_host, bind_port)
         )
         self._proto = proto
 
@@ -124,7 +132,7 @@ class UdpPort:
         return self._proto.transport.get_extra_info("sockname")[:2]
 
     def send(self, data: bytes) -> None:
-        if self._proto is not None and self._proto.transport is not None:
+        if self.remote is not None and self._proto is not None and self._proto.transport:
             self._proto.transport.sendto(data, self.remote)
 
     def close(self) -> None:

@@ -1,7 +1,6 @@
-"""Telemetry streams: default rates, SET_MESSAGE_INTERVAL, and the messages built from state.
+"""The telemetry messages a vehicle sends, built from its state (``streams`` decides when).
 
 Message objects are built once per vehicle and refreshed in place (cheaper than constructing).
-Rates are in simulated time and capped at one message per physics tick.
 """
 
 from __future__ import annotations
@@ -15,22 +14,6 @@ if TYPE_CHECKING:
     from sitl_mock.vehicle import Vehicle
 
 M = mavlink
-#: msg id -> default rate (Hz, simulated); 0 = only on request
-DEFAULT_RATES_HZ: dict[int, float] = {
-    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
-    M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
-    M.MAVLINK_MSG_ID_BATTERY_STATUS: 1.0,
-    M.MAVLINK_MSG_ID_ATTITUDE: 10.0,
-    M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 10.0,
-    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
-    M.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0,
-    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
-    M.MAVLINK_MSG_ID_VFR_HUD: 2.0,
-    M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
-    M.MAVLINK_MSG_ID_HOME_POSITION: 0.2,
-    M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 0.0,
-    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: 0.0,
-}
 EKF_GOOD = (
     M.EKF_ATTITUDE
     | M.EKF_VELOCITY_HORIZ
@@ -69,12 +52,6 @@ class Telemetry:
 
     def __init__(self, v: Vehicle) -> None:
         self.v = v
-        self.interval_s: dict[int, float] = {}
-        self.next_s: dict[int, float] = {}
-        for msg_id, hz in DEFAULT_RATES_HZ.items():
-            self.set_rate(msg_id, hz, 0.0)
-        if v.flavour.needs_ekf_alignment:
-            self.set_rate(M.MAVLINK_MSG_ID_EKF_STATUS_REPORT, 1.0, 0.0)
         self._hb = M.MAVLink_heartbeat_message(
             M.MAV_TYPE_QUADROTOR, v.flavour.autopilot, 0, 0, 0, 3
         )
@@ -95,31 +72,14 @@ class Telemetry:
             M.MAVLINK_MSG_ID_VFR_HUD: self.vfr_hud,
             M.MAVLINK_MSG_ID_MISSION_CURRENT: self.mission_current,
             M.MAVLINK_MSG_ID_HOME_POSITION: self.home_position,
+            M.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: self.gps_global_origin,
             M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: self.ekf_status,
             M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self.autopilot_version,
         }
 
-    def set_rate(self, msg_id: int, hz: float, t_s: float) -> None:
-        """Stream ``msg_id`` at ``hz`` (simulated); 0 or less stops it."""
-        if hz <= 0:
-            self.interval_s.pop(msg_id, None)
-            self.next_s.pop(msg_id, None)
-        else:
-            self.interval_s[msg_id] = 1.0 / hz
-            self.next_s[msg_id] = t_s
-
-    def due(self, t_s: float) -> list[M.MAVLink_message]:
-        """Messages due at ``t_s``; at most one per stream per call (the tick-rate cap)."""
-        out = []
-        nxt = self.next_s
-        for msg_id, when in nxt.items():
-            if t_s >= when:
-                when += self.interval_s[msg_id]
-                nxt[msg_id] = when if when > t_s else t_s + 1e-9
-                m = self.builders[msg_id]()
-                if m is not None:
-                    out.append(m)
-        return out
+    def build(self, msg_id: int) -> M.MAVLink_message | None:
+        """The current ``msg_id`` message, or None when there is nothing to report."""
+        return self.builders[msg_id]()
 
     # -- builders ---------------------------------------------------------------------------
     def heartbeat(self) -> M.MAVLink_message:
@@ -152,7 +112,7 @@ class Telemetry:
             200,
             mv,
             1000 if v.in_air else 100,
-            int(round(v.battery_fraction * 100)),
+            v.battery_remaining_pct(),
             0,
             0,
             0,
@@ -178,7 +138,7 @@ class Telemetry:
             1000 if v.in_air else 100,
             -1,
             -1,
-            int(round(v.battery_fraction * 100)),
+            v.battery_remaining_pct(),
             int(v.battery_time_remaining_s()),
             charge,
             [0, 0, 0, 0],
@@ -270,6 +230,12 @@ class Telemetry:
             0.0,
             0.0,
             int(v.time_boot_s * 1e6),
+        )
+
+    def gps_global_origin(self) -> M.MAVLink_message:
+        lat, lon, alt = self.v.home_global()  # the EKF origin is set where the vehicle boots
+        return M.MAVLink_gps_global_origin_message(
+            int(lat * 1e7), int(lon * 1e7), int(alt * 1000), int(self.v.time_boot_s * 1e6)
         )
 
     def ekf_status(self) -> M.MAVLink_message:

@@ -29,6 +29,7 @@ from sitl_mock.link import Packer, VehicleLink
 from sitl_mock.missions import MissionProtocol
 from sitl_mock.params import ParamStore
 from sitl_mock.signing import SigningGuard
+from sitl_mock.streams import GPS_GLOBAL_ORIGIN, HOME_POSITION, StreamTable
 from sitl_mock.telemetry import Telemetry
 from swarmctl.grid import Cell
 
@@ -45,6 +46,8 @@ class VehicleEnv:
     battery_critical_fraction: float | None
     takeoff_alt_m: float | None
     ekf_align_s: float
+    heartbeat_hz: float
+    links: int
     signing_key: bytes | None
     clock: Callable[[], float]
     log: Callable[..., None]
@@ -65,14 +68,21 @@ class Vehicle:
         start_cell: Cell,
         flavour: Flavour,
         env: VehicleEnv,
-        send_raw: Callable[[bytes], None],
+        send_raw: Callable[[int, bytes], None],
     ) -> None:
         self.sysid = sysid
         self.start_cell = start_cell
         self.flavour = flavour
         self.env = env
         self.link = VehicleLink(send_raw, env.clock)
-        self.link.receiver = lambda frame, msg: commands.receive(self, frame, msg)
+        self.link.channels = env.links
+        self.link.receiver = lambda frame, msg, ch: commands.receive(self, frame, msg, ch)
+        #: stream rates per link (channel), as the autopilot keeps them (``streams``)
+        self.streams = [
+            StreamTable(flavour.streams, ch, env.heartbeat_hz) for ch in range(env.links)
+        ]
+        self._reply_channel = 0  # the link the message being handled came in on
+        self._routes: dict[int, set[int]] = {}  # system id -> links it was seen on
         self._packers: dict[int, Packer] = {}
         self._guard = SigningGuard(env.signing_key) if env.signing_key is not None else None
         self._parser = M.MAVLink(None)
@@ -118,13 +128,14 @@ class Vehicle:
         self._touchdown = False
         self.speed_override_mps: float | None = None
         self.mission = MissionProtocol(
-            self.send, lambda: mission_exec.on_new_mission(self), self._note
+            self.reply, lambda: mission_exec.on_new_mission(self), self._note
         )
         self.mission_seq = 0
         self.mission_state = M.MISSION_STATE_NO_MISSION
         self._wp_hold_until: float | None = None
         self.telemetry = Telemetry(self)
         self._home = geo.offset_to_global(env.origin, *self._world_ne(0.0, 0.0), 0.0)
+        self._home_announced = False
 
     # -- hooks -----------------------------------------------------------------------------
     @property
@@ -181,18 +192,26 @@ class Vehicle:
     def statustext(self, severity: int, text: str) -> None:
         self.send(M.MAVLink_statustext_message(severity, text[:50].encode(), 0, 0))
 
-    def send(self, msg: M.MAVLink_message) -> None:
-        """Send from the autopilot component."""
-        self.send_as(AUTOPILOT_COMPONENT, msg)
+    def send(self, msg: M.MAVLink_message, channel: int | None = None) -> None:
+        """Send from the autopilot component on ``channel`` (None: every link, like events)."""
+        self.send_as(AUTOPILOT_COMPONENT, msg, channel)
 
-    def send_as(self, component_id: int, msg: M.MAVLink_message) -> None:
-        """Send ``msg`` from ``component_id`` of this system (own sequence, signed if keyed)."""
+    def reply(self, msg: M.MAVLink_message) -> None:
+        """Answer on the link the request came in on (COMMAND_ACK, mission protocol, ...)."""
+        self.send_as(AUTOPILOT_COMPONENT, msg, self._reply_channel)
+
+    def send_as(
+        self, component_id: int, msg: M.MAVLink_message, channel: int | None = None
+    ) -> None:
+        """Send ``msg`` from ``component_id`` of this system (own sequence, signed if keyed)
+        on ``channel``, or on every link (the autopilot routes its companion's messages to all
+        its links: ArduPilot ``MAVLink_routing.cpp``, PX4 ``Mavlink::forward_message``)."""
         packer = self._packers.get(component_id)
         if packer is None:
             packer = self._packers[component_id] = Packer(
                 self.sysid, component_id, self.env.signing_key
             )
-        self.link.send(packer.pack(msg))
+        self.link.send(packer.pack(msg), channel)
 
     # -- state for telemetry ---------------------------------------------------------------
     @property
@@ -248,6 +267,12 @@ class Vehicle:
         if self.mode.behaviour == LAND or self._rtl_phase == "land":
             return M.MAV_LANDED_STATE_LANDING
         return M.MAV_LANDED_STATE_IN_AIR
+
+    def battery_remaining_pct(self) -> int:
+        """Remaining charge in percent; -1 (unknown) until the battery monitor has started."""
+        if self.time_boot_s < self.flavour.battery_unknown_s:
+            return -1
+        return int(round(self.battery_fraction * 100))
 
     def battery_voltage_mv(self) -> int:
         return int(4 * (3500 + 700 * self.battery_fraction))
@@ -363,20 +388,37 @@ class Vehicle:
     def _disarm(self, why: str) -> None:
         self.armed = False
         self._taking_off = False
-        self.statustext(M.MAV_SEVERITY_INFO, f"Disarmed ({why})")
+        text = self.flavour.landed_disarm_text if why == "landed" else f"Disarmed ({why})"
+        self.statustext(M.MAV_SEVERITY_INFO, text)
         self._log("disarmed", why=why)
 
     # -- the tick --------------------------------------------------------------------------
-    def step(self, t_s: float, dt: float, blocked: np.ndarray | None) -> list[Any]:
-        """Advance to simulated time ``t_s``; returns the telemetry messages due (sent by the
-        caller so the fleet can count them)."""
+    def step(
+        self, t_s: float, dt: float, blocked: np.ndarray | None
+    ) -> list[tuple[int | None, Any]]:
+        """Advance to simulated time ``t_s``; returns the telemetry due as (link, message)
+        pairs, link None = every link (sent by the caller so the fleet can count them)."""
         self.time_boot_s = t_s
         self.mission.tick(t_s)
         if dt > 0:
             failsafes.apply(self, t_s, dt)
             self._guide(t_s)
             motion.advance(self, dt, blocked, t_s)
-        return self.telemetry.due(t_s)
+        out: list[tuple[int | None, Any]] = []
+        if self.flavour.announces_home and not self._home_announced and self.ekf_position_ok():
+            # ArduPilot sends HOME_POSITION and GPS_GLOBAL_ORIGIN to every link when the EKF
+            # origin and home are set (AP_AHRS / Copter::set_home -> gcs().send_message).
+            self._home_announced = True
+            for msg_id in (HOME_POSITION, GPS_GLOBAL_ORIGIN):
+                out.append((None, self.telemetry.build(msg_id)))
+        built: dict[int, Any] = {}
+        for ch, table in enumerate(self.streams):
+            for msg_id in table.due(t_s):
+                if msg_id not in built:
+                    built[msg_id] = self.telemetry.build(msg_id)
+                if built[msg_id] is not None:
+                    out.append((ch, built[msg_id]))
+        return out
 
     def _guide(self, t_s: float) -> None:
         """Phase changes of the current behaviour: takeoff done, RTL legs, mission items."""
