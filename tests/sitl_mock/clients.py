@@ -11,6 +11,7 @@ from typing import Any
 os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as M  # noqa: E402
 
 from sitl_mock import MockConfig, MockFleet  # noqa: E402
 
@@ -83,6 +84,21 @@ class Pymav:
             if ack is not None:
                 return ack.result
         return None
+
+    async def ask(self, rates_hz: dict[int, float]) -> dict[int, int | None]:
+        """SET_MESSAGE_INTERVAL for each message id (what every real client of ArduPilot must
+        do: it streams nothing unasked); returns each COMMAND_ACK result."""
+        results = {}
+        for msg_id, hz in rates_hz.items():
+            results[msg_id] = await self.command(
+                M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz if hz > 0 else -1
+            )
+        return results
+
+    async def ask_all(self, rates_hz: dict[int, float]) -> None:
+        """``ask``, failing the test unless every request was accepted."""
+        results = await self.ask(rates_hz)
+        assert all(r == M.MAV_RESULT_ACCEPTED for r in results.values()), results
 
     def setpoint(
         self,

@@ -78,6 +78,7 @@ async def test_ardupilot_refuses_takeoff_until_ekf_has_position_and_auto_disarms
         gcs = Pymav(mock.endpoints[0])
         try:
             await gcs.heartbeat()
+            await gcs.ask_all({M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: 2.0})  # 0 Hz until asked
             ekf = await gcs.recv("EKF_STATUS_REPORT", 3)
             assert ekf.flags & M.EKF_CONST_POS_MODE and not ekf.flags & M.EKF_POS_HORIZ_ABS
             gcs.conn.set_mode("GUIDED")
@@ -133,6 +134,7 @@ async def test_ardupilot_battery_failsafe_follows_fs_batt_params() -> None:
             v.set_battery_fraction(0.05)  # BATT_FS_CRT_ACT = 1: land
             await until(lambda: v.mode_name == "LAND", 3, "critical battery land")
             await until(lambda: not v.armed, 10, "landed and disarmed")
+            await gcs.ask_all({M.MAVLINK_MSG_ID_SYS_STATUS: 2.0})
             prearm = await gcs.recv(
                 "SYS_STATUS", 3, lambda m: not m.onboard_control_sensors_health & (1 << 28)
             )

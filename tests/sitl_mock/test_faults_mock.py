@@ -212,10 +212,13 @@ async def test_battery_critical_triggers_the_failsafe_mode():
             and m.custom_mode in (_px4_mode(4, 5), _px4_mode(4, 6)),
             4.0,
         )  # fmt: skip
-        battery = [m for _, m in client.of("BATTERY_STATUS")][-1]
+        # PX4 streams BATTERY_STATUS at 0.5 Hz on the onboard link: wait for the next one
+        battery = await client.wait(
+            lambda m: m.get_type() == "BATTERY_STATUS" and m.battery_remaining <= 10, 3.0
+        )  # PX4 flavour's critical level: 7 %
         client.close()
     assert after is not None, "no RTL/LAND after battery critical"
-    assert battery.battery_remaining <= 10  # PX4 flavour's critical level: 7 %
+    assert battery is not None, "no BATTERY_STATUS at the critical level"
     assert "fault start: battery_critical" in client.texts()
     assert any(t.startswith("Battery critical") for t in client.texts())
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import mavsdk
 import pytest
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.mavlink_direct import MavlinkDirectAsync, MavlinkMessage
 from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
 from mavsdk.asyncio.plugins.offboard import OffboardAsync, PositionNedYaw, VelocityNedYaw
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
@@ -38,6 +40,29 @@ def _waypoint(home: tuple[float, float, float], north: float, east: float) -> Mi
     )
 
 
+async def _request_all_streams(system, sysid: int, rate_hz: int) -> None:
+    """REQUEST_DATA_STREAM(MAV_DATA_STREAM_ALL) through MAVSDK's MavlinkDirect: what ground
+    stations send ArduPilot, which streams nothing else unasked (MAVSDK asks only for
+    EXTENDED_SYS_STATE and HOME_POSITION itself)."""
+    fields = {
+        "target_system": sysid,
+        "target_component": 1,
+        "req_stream_id": 0,
+        "req_message_rate": rate_hz,
+        "start_stop": 1,
+    }
+    await MavlinkDirectAsync(system).send_message(
+        MavlinkMessage(
+            message_name="REQUEST_DATA_STREAM",
+            system_id=245,
+            component_id=190,
+            target_system_id=sysid,
+            target_component_id=1,
+            fields_json=json.dumps(fields),
+        )
+    )
+
+
 async def _retry(call, timeout_s: float, what: str) -> None:
     async def attempt() -> bool:
         try:
@@ -61,6 +86,8 @@ async def test_mavsdk_flies_a_whole_sortie(autopilot: str) -> None:
             assert system is not None
             tel, action = TelemetryAsync(system), ActionAsync(system)
             offboard, mission = OffboardAsync(system), MissionAsync(system)
+            if autopilot == "ardupilot":
+                await _request_all_streams(system, v.sysid, 10)
             await until(tel.health_all_ok, 10, "health all ok")
             await action.arm()
             assert v.armed
