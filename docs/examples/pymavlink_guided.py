@@ -4,7 +4,8 @@
     sitl-mock --autopilot ardupilot --mission missions/quickstart.yaml   # terminal 1
     python docs/examples/pymavlink_guided.py                              # terminal 2
 
-The steps a real ArduCopter needs too: wait for the EKF to have a position, GUIDED, arm,
+The steps a real ArduCopter needs too: ask for the telemetry it reads (ArduPilot streams
+nothing but HEARTBEAT until asked), wait for the EKF to have a position, GUIDED, arm,
 NAV_TAKEOFF, SET_POSITION_TARGET_LOCAL_NED, then LAND. With a mission the mock's vehicles carry
 a perception companion (component 191) that sends OBSTACLE_DISTANCE scans. Every wait has a
 timeout; exits 0 after landing, 1 on any failure.
@@ -26,6 +27,12 @@ M = mavutil.mavlink
 DEFAULT_CONNECT = "udpin:127.0.0.1:14540"
 PERCEPTION_COMPONENT = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
 POSITION_ONLY = 0x0FF8  # type_mask: ignore velocity, acceleration, yaw, yaw rate
+#: what this example reads, and how often (Hz); the stream group REQUEST_DATA_STREAM needs
+#: instead when SET_MESSAGE_INTERVAL is refused (older ArduPilot)
+STREAMS = {
+    M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: (2.0, M.MAV_DATA_STREAM_EXTRA3),
+    M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: (10.0, M.MAV_DATA_STREAM_POSITION),
+}
 
 
 class Failed(Exception):
@@ -43,21 +50,39 @@ def recv(conn, kind: str, timeout_s: float, cond=lambda m: True):
 
 
 def command(conn, cmd: int, *params: float, attempts: int = 3) -> None:
-    """COMMAND_LONG to the autopilot, resent (confirmation + 1) until an ACK for that command
-    id arrives: UDP may lose either packet, and stale ACKs of other commands pile up."""
+    """COMMAND_LONG to the autopilot; Failed unless it is ACCEPTED (see ``try_command``)."""
+    name = M.enums["MAV_CMD"][cmd].name
+    result = try_command(conn, cmd, *params, attempts=attempts)
+    if result is None:
+        raise Failed(f"{name}: no COMMAND_ACK after {attempts} attempts")
+    if result != M.MAV_RESULT_ACCEPTED:
+        raise Failed(f"{name} refused: result {result}")
+
+
+def try_command(conn, cmd: int, *params: float, attempts: int = 3) -> int | None:
+    """COMMAND_LONG resent (confirmation + 1) until an ACK for that command id arrives: UDP
+    may lose either packet, and stale ACKs of other commands pile up. The result, or None."""
     name = M.enums["MAV_CMD"][cmd].name
     p = list(params) + [0.0] * (7 - len(params))
     for confirmation in range(attempts):
         conn.mav.command_long_send(conn.target_system, conn.target_component, cmd, confirmation, *p)
         try:
-            ack = recv(conn, "COMMAND_ACK", 1.5, lambda m: m.command == cmd)
+            return recv(conn, "COMMAND_ACK", 1.5, lambda m: m.command == cmd).result
         except Failed:
             print(f"no COMMAND_ACK for {name}, resending", file=sys.stderr, flush=True)
-            continue
-        if ack.result != M.MAV_RESULT_ACCEPTED:
-            raise Failed(f"{name} refused: result {ack.result}")
-        return
-    raise Failed(f"{name}: no COMMAND_ACK after {attempts} attempts")
+    return None
+
+
+def request_streams(conn) -> None:
+    """Ask for every message this example reads: SET_MESSAGE_INTERVAL, checking its ACK, and
+    REQUEST_DATA_STREAM for the message's group where that is refused or unanswered."""
+    for msg_id, (hz, group) in STREAMS.items():
+        result = try_command(conn, M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
+        if result != M.MAV_RESULT_ACCEPTED:
+            conn.mav.request_data_stream_send(
+                conn.target_system, conn.target_component, group, int(hz), 1
+            )
+    print("telemetry requested", flush=True)
 
 
 def position(conn):
@@ -86,6 +111,7 @@ def fly(conn, alt_m: float, cell_m: float) -> None:
     hb = recv(conn, "HEARTBEAT", 10.0, lambda m: m.autopilot != M.MAV_AUTOPILOT_INVALID)
     conn.target_system, conn.target_component = hb.get_srcSystem(), hb.get_srcComponent()
     print(f"heartbeat from system {conn.target_system}", flush=True)
+    request_streams(conn)
 
     ekf_ok = M.EKF_POS_HORIZ_ABS
     recv(

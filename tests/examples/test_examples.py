@@ -93,6 +93,8 @@ def test_mavsdk_offboard_position_flies_all_four_corners(mock_process: list[str]
 def test_pymavlink_guided_moves_one_cell_and_reads_the_range_scan(mock_process: list[str]) -> None:
     out = _run("pymavlink_guided.py", mock_process[0])
     lines = out.splitlines()
+    # ArduPilot streams nothing but HEARTBEAT until asked: the example asks before it waits
+    assert lines.index("telemetry requested") < lines.index("EKF has a position")
     east = next(ln for ln in lines if ln.startswith("one cell east:"))
     assert abs(float(east.split("east")[-1].split()[0]) - 2.0) < 0.3  # 2 m cells
     scan = next(ln for ln in lines if ln.startswith("OBSTACLE_DISTANCE from component 191"))
