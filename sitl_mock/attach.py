@@ -7,6 +7,13 @@ endpoint it came from (autopilots forward companion messages to their other link
 and PX4 SITL do). With ``--forward`` it also relays everything, both ways, to a second endpoint
 (for the controller), injecting the perception there: a tiny router for setups without one.
 
+It asks for what it reads, like every client of a real autopilot must (ArduPilot streams
+nothing but HEARTBEAT until asked, per link): when a found vehicle's LOCAL_POSITION_NED has
+not arrived for ``STREAM_STALE_WALL_S`` (first contact, a link loss, an autopilot reboot), it
+sends MAV_CMD_SET_MESSAGE_INTERVAL for it at ``--rate-hz`` and, when that is refused, the legacy
+REQUEST_DATA_STREAM for the POSITION group; it asks again every ``ASK_RETRY_WALL_S`` until the
+position arrives. PX4 streams it unasked, so there attach normally never asks.
+
 Perception is driven by the vehicle's clock: a scan is due when LOCAL_POSITION_NED's
 ``time_boot_ms`` has advanced by a period, so rates are simulated time whatever the speedup,
 and never exceed the rate the vehicle reports its position at. The world's hazard time is that
@@ -18,7 +25,9 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import math
 import sys
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,6 +52,11 @@ _AUTOPILOT_COMPONENT = 1
 #: wall seconds between hello heartbeats sent to vehicles not found yet (udpout, tcp)
 _HELLO_WALL_S = 1.0
 _NOT_VEHICLES = (mavlink2.MAV_TYPE_GCS, mavlink2.MAV_TYPE_ONBOARD_CONTROLLER)
+#: wall seconds without LOCAL_POSITION_NED after which a found vehicle is asked (again)
+STREAM_STALE_WALL_S = 2.0
+#: wall seconds between two asks of one vehicle while its position does not come
+ASK_RETRY_WALL_S = 1.0
+_SET_INTERVAL = mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL
 
 
 def parse_flag_endpoint(text: str, flag: str) -> Endpoint:
@@ -68,6 +82,10 @@ class Tracked:
     found: bool = False
     crashed: bool = False
     scans_sent: int = 0
+    position_wall: float = -math.inf  # when its last LOCAL_POSITION_NED arrived
+    asked_wall: float = -math.inf  # when it was last asked for it
+    asks: int = 0  # SET_MESSAGE_INTERVAL requests sent
+    fallbacks: int = 0  # REQUEST_DATA_STREAM sent after a refusal
 
 
 @dataclass
@@ -81,6 +99,8 @@ class Attachment:
         config: perception rates (simulated time, capped at the position rate).
         forward: optional endpoint everything is relayed to (and perception injected into).
         on_found: called with one line per vehicle found.
+        on_note: called with one line when a vehicle is first asked for its position, and
+            when it first refuses SET_MESSAGE_INTERVAL.
     """
 
     endpoints: Sequence[Endpoint]
@@ -89,6 +109,7 @@ class Attachment:
     config: PerceptionConfig = field(default_factory=PerceptionConfig)
     forward: Endpoint | None = None
     on_found: Callable[[str], None] = print
+    on_note: Callable[[str], None] = print
     vehicles: dict[int, Tracked] = field(default_factory=dict, init=False)
     bad_packets: int = field(default=0, init=False)
 
@@ -200,10 +221,75 @@ class Attachment:
                     f"on {link.endpoint.text}: publishing perception as component "
                     f"{PERCEPTION_COMPONENT}"
                 )
+            self._ask_if_silent(tracked)
         elif kind == "LOCAL_POSITION_NED" and tracked.found and not tracked.crashed:
+            tracked.position_wall = time.monotonic()
             self._publish(
                 tracked, VehicleState(tracked.start, (msg.x, msg.y, msg.z), msg.time_boot_ms / 1e3)
             )
+        elif (
+            kind == "COMMAND_ACK"
+            and msg.command == _SET_INTERVAL
+            and msg.target_component == PERCEPTION_COMPONENT
+            and msg.result != mavlink2.MAV_RESULT_ACCEPTED
+        ):
+            self._fall_back(tracked, msg.result)
+
+    def _ask_if_silent(self, tracked: Tracked) -> None:
+        """Ask for LOCAL_POSITION_NED when it has not come for a while (see module doc)."""
+        now = time.monotonic()
+        if now - tracked.position_wall < STREAM_STALE_WALL_S:
+            return
+        if now - tracked.asked_wall < ASK_RETRY_WALL_S:
+            return
+        tracked.asked_wall = now
+        tracked.asks += 1
+        interval_us = 1e6 / self.config.rate_hz
+        self._send(
+            tracked,
+            mavlink2.MAVLink_command_long_message(
+                tracked.sysid,
+                _AUTOPILOT_COMPONENT,
+                _SET_INTERVAL,
+                0,
+                mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+                interval_us,
+                0,
+                0,
+                0,
+                0,
+                0,
+            ),
+        )
+        if tracked.asks == 1:
+            self.on_note(
+                f"asked sysid {tracked.sysid} for LOCAL_POSITION_NED at {self.config.rate_hz:g} Hz "
+                "(SET_MESSAGE_INTERVAL)"
+            )
+
+    def _fall_back(self, tracked: Tracked, result: int) -> None:
+        """SET_MESSAGE_INTERVAL refused: the legacy request for the POSITION stream group."""
+        tracked.fallbacks += 1
+        self._send(
+            tracked,
+            mavlink2.MAVLink_request_data_stream_message(
+                tracked.sysid,
+                _AUTOPILOT_COMPONENT,
+                mavlink2.MAV_DATA_STREAM_POSITION,
+                max(1, math.ceil(self.config.rate_hz)),
+                1,
+            ),
+        )
+        if tracked.fallbacks == 1:
+            self.on_note(
+                f"sysid {tracked.sysid} refused SET_MESSAGE_INTERVAL (result {result}): "
+                "sent REQUEST_DATA_STREAM for the POSITION group"
+            )
+
+    def _send(self, tracked: Tracked, msg: Any) -> None:
+        data = msg.pack(tracked.encoder)
+        if tracked.link is not None:
+            tracked.link.send(data, tracked.peer)
 
     def _publish(self, tracked: Tracked, state: VehicleState) -> None:
         out: list[Any] = []
@@ -269,6 +355,7 @@ def run(args: argparse.Namespace) -> int:
         config=PerceptionConfig(rate_hz=args.rate_hz),
         forward=parse_flag_endpoint(args.forward, "--forward") if args.forward else None,
         on_found=lambda line: print(line, flush=True),
+        on_note=lambda line: print(line, flush=True),
     )
     try:
         asyncio.run(_serve(attachment, args.max_wall_s))

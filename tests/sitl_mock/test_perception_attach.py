@@ -231,3 +231,73 @@ def test_cli_bad_flag_is_one_line_exit_2(tmp_path):
         len(proc.stderr.strip().splitlines()) == 1
         and "--attach: bad MAVLink endpoint 'bogus'" in proc.stderr
     )
+
+
+async def test_attach_asks_ardupilot_for_positions_and_asks_again_after_a_reboot(tmp_path):
+    """Against the ArduPilot mock's second link (it streams nothing unasked there): attach asks
+    with SET_MESSAGE_INTERVAL, publishes perception, the mock routes it to the controller's
+    link; after the link's rates are reset (an autopilot reboot) attach asks again."""
+    from sitl_mock import MockConfig, MockFleet
+    from tests.sitl_mock.clients import Pymav, until
+
+    mission = load_mission(_mission_file(tmp_path))
+    notes: list[str] = []
+    async with MockFleet(
+        MockConfig(count=1, autopilot="ardupilot", speedup=5.0, base_port=0, gcs_base_port=0)
+    ) as mock:
+        controller = Pymav(mock.endpoints[0])
+        attachment = Attachment(
+            [parse_endpoint(mock.gcs_endpoints[0])], mission, on_found=notes.append,
+            on_note=notes.append,
+        )  # fmt: skip
+        try:
+            async with attachment:
+                tracked = attachment.vehicles[1]
+                await until(lambda: tracked.scans_sent >= 5, 10, "perception published")
+                scan = await controller.recv(
+                    "OBSTACLE_DISTANCE", 3, lambda m: m.get_srcComponent() == 191
+                )
+                assert scan is not None and scan.get_srcSystem() == 1
+                assert tracked.asks == 1 and tracked.fallbacks == 0
+                mock.vehicles[0].streams[1].reset(mock.clock())  # rebooted: back to 0 Hz
+                sent = tracked.scans_sent
+                await until(lambda: tracked.asks >= 2, 6, "asked again")
+                await until(lambda: tracked.scans_sent > sent + 5, 6, "perception resumed")
+        finally:
+            controller.close()
+    assert "asked sysid 1 for LOCAL_POSITION_NED at 10 Hz (SET_MESSAGE_INTERVAL)" in notes
+
+
+async def test_attach_falls_back_to_request_data_stream_when_refused(tmp_path):
+    port = _free_udp_port()
+    mission = load_mission(_mission_file(tmp_path))
+    notes: list[str] = []
+    async with Attachment(
+        [parse_endpoint(f"udpin:127.0.0.1:{port}")], mission, on_found=notes.append,
+        on_note=notes.append,
+    ) as attachment:  # fmt: skip
+        vehicle = _Autopilot(port, sysid=2)
+        m = mavutil.mavlink
+        streaming, received = False, []
+        for i in range(120):  # 6 simulated s in steps of 50 ms, at speedup 10
+            if i % 20 == 0:
+                vehicle.heartbeat()
+            for msg in vehicle.drain():
+                received.append(msg)
+                if msg.get_type() == "COMMAND_LONG" and msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL:
+                    vehicle.conn.mav.command_ack_send(
+                        msg.command, m.MAV_RESULT_UNSUPPORTED, 0, 0, 2, 191
+                    )
+                elif msg.get_type() == "REQUEST_DATA_STREAM" and msg.start_stop == 1:
+                    streaming = msg.req_stream_id == m.MAV_DATA_STREAM_POSITION
+            if streaming:
+                vehicle.position(i * 0.05, 2.0, 0.0)
+            await asyncio.sleep(0.005)
+        vehicle.conn.close()
+    tracked = attachment.vehicles[2]
+    assert streaming and tracked.fallbacks >= 1 and tracked.scans_sent > 0
+    assert (
+        "sysid 2 refused SET_MESSAGE_INTERVAL (result 3): sent REQUEST_DATA_STREAM for the "
+        "POSITION group"
+    ) in notes
+    assert any(x.get_type() == "OBSTACLE_DISTANCE" for x in received)
