@@ -219,7 +219,7 @@ def _cmd_takeoff(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -
         v._enter(f.mode(f.takeoff_mode))
         if alt <= IN_AIR_M:
             # measured on PX4 SITL: an AMSL altitude below home is accepted, the vehicle
-            # switches to TAKEOFF and stays on the ground (docs/sitl.md)
+            # switches to TAKEOFF and stays on the ground (issue 12)
             v._taking_off = False
             v._target = hold_at(v.n, v.e, 0.0)
             return ACCEPTED
@@ -274,7 +274,9 @@ def _cmd_get_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: flo
     msg_id = _int(p[0])
     if not 0 <= msg_id <= 0xFFFF:
         return DENIED
-    v.reply(M.MAVLink_message_interval_message(msg_id, v.streams[v._reply_channel].interval_us(msg_id)))
+    v.reply(
+        M.MAVLink_message_interval_message(msg_id, v.streams[v._reply_channel].interval_us(msg_id))
+    )
     return ACCEPTED
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 AUTOPILOTS = ("px4", "ardupilot")
 #: simulated seconds a cold ArduCopter SITL needs before its EKF has a position (measured,
-#: docs/sitl.md)
+#: on the ArduCopter SITL binary, issue 8)
 EKF_COLD_START_S = 40.0
 
 

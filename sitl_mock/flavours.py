@@ -169,7 +169,7 @@ PX4 = Flavour(
     # src/modules/simulation/battery_simulator/BatterySimulator.cpp (Run): discharges while
     # armed, recharges while disarmed
     battery_refills_disarmed=True,
-    # measured on PX4 SITL SIH (docs/sitl.md); commander's auto-disarm after COM_DISARM_LAND
+    # measured on PX4 SITL SIH (issue 12); commander's auto-disarm after COM_DISARM_LAND
     landed_disarm_text="Disarmed by landing",
     params={
         "MAV_SYS_ID": 1,
@@ -257,7 +257,7 @@ ARDUPILOT = Flavour(
     streams=ARDUPILOT_STREAMS,
     announces_home=True,
     # measured on ArduCopter SITL: SYS_STATUS reports -1 % until the battery monitor starts
-    # (docs/sitl.md); the mock's "a few seconds" is 3 s simulated
+    # (issue 8); the mock's "a few seconds" is 3 s simulated
     battery_unknown_s=3.0,
     battery_refills_disarmed=False,
     landed_disarm_text="Disarmed (landed)",  # the mock's wording, not ArduPilot's
@@ -274,7 +274,7 @@ ARDUPILOT = Flavour(
         "RTL_ALT": 1000.0,
         "GUID_TIMEOUT": 3.0,
         "DISARM_DELAY": 10.0,
-        "LAND_DISARM_DELAY": 2.0,  # measured: LAND disarms ~2 s after touchdown (docs/sitl.md)
+        "LAND_DISARM_DELAY": 2.0,  # measured: LAND disarms ~2 s after touchdown (issue 8)
         "FS_BATT_ENABLE": 2,
         "BATT_FS_CRT_ACT": 1,
         "BATT_LOW_FRAC": 0.15,

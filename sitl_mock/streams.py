@@ -258,7 +258,9 @@ class StreamTable:
         self.set_hz(msg_id, hz, t_s)
         return ACCEPTED, ""
 
-    def request_data_stream(self, stream_id: int, rate_hz: int, start_stop: int, t_s: float) -> None:
+    def request_data_stream(
+        self, stream_id: int, rate_hz: int, start_stop: int, t_s: float
+    ) -> None:
         """REQUEST_DATA_STREAM on this link (ArduPilot); PX4 ignores it (no policy groups)."""
         groups = self.policy.groups
         if groups is None or start_stop not in (0, 1):

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from sitl_mock.cli import main
+from sitl_mock.cli import build_parser, config_from_args, main
+from sitl_mock.config import EKF_COLD_START_S
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
@@ -27,6 +28,10 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
         (["--network", "tcp:x"], "--network"),
         (["--mission", "no-such.yaml"], "no-such.yaml"),
         (["--signing-key-file", "no-such.key"], "no-such.key"),
+        (["--ekf-align-s", "nan"], "--ekf-align-s"),
+        (["--heartbeat-hz", "0"], "--heartbeat-hz"),
+        (["--heartbeat-hz", "inf"], "--heartbeat-hz"),
+        (["--gcs-base-port", "70000"], "--gcs-base-port"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(args: list[str], needle: str, capsys) -> None:
@@ -72,3 +77,14 @@ def test_prints_one_line_per_vehicle_and_exits_0_on_ctrl_c(tmp_path: Path) -> No
 def test_world_subcommand_is_wired_to_attach() -> None:
     result = _run("world", "--help")
     assert result.returncode == 0 and "--attach" in result.stdout
+
+
+def test_external_stand_in_defaults_to_a_cold_ekf() -> None:
+    """``sitl-mock`` stands in for an external SITL: a cold ArduCopter EKF takes ~40 s."""
+    config = config_from_args(build_parser().parse_args(["--autopilot", "ardupilot"]))
+    assert config.ekf_align_s == EKF_COLD_START_S == 40.0
+    assert config.heartbeat_hz == 1.0 and config.gcs_base_port is None
+    quick = config_from_args(
+        build_parser().parse_args(["--ekf-align-s", "2", "--gcs-base-port", "0"])
+    )
+    assert quick.ekf_align_s == 2.0 and quick.gcs_base_port == 0

@@ -284,7 +284,10 @@ async def test_attach_falls_back_to_request_data_stream_when_refused(tmp_path):
                 vehicle.heartbeat()
             for msg in vehicle.drain():
                 received.append(msg)
-                if msg.get_type() == "COMMAND_LONG" and msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL:
+                if (
+                    msg.get_type() == "COMMAND_LONG"
+                    and msg.command == m.MAV_CMD_SET_MESSAGE_INTERVAL
+                ):
                     vehicle.conn.mav.command_ack_send(
                         msg.command, m.MAV_RESULT_UNSUPPORTED, 0, 0, 2, 191
                     )

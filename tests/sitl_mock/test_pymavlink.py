@@ -32,7 +32,10 @@ async def test_pymavlink_set_mode_arm_takeoff_land(autopilot: str, boot: str, gu
             assert mavutil.mode_string_v10(hb) == boot
             # what a client must do on ArduPilot (it streams nothing unasked); PX4 accepts too
             await gcs.ask_all(
-                {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 10.0, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2.0}
+                {
+                    M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 10.0,
+                    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 2.0,
+                }
             )
             if autopilot == "ardupilot":
                 await until(v.ekf_position_ok, 3, "EKF aligned")

@@ -8,6 +8,7 @@ Rates are checked on the vehicle's clock (``time_boot_ms``), so they are simulat
 from __future__ import annotations
 
 import asyncio
+import itertools
 import math
 import statistics
 import time
@@ -41,7 +42,7 @@ def _drain(gcs: Pymav) -> None:
 
 def _rate_hz(msgs: list) -> float:
     """Median rate of messages on the vehicle's clock (simulated Hz)."""
-    gaps = [(b.time_boot_ms - a.time_boot_ms) / 1000 for a, b in zip(msgs, msgs[1:])]
+    gaps = [(b.time_boot_ms - a.time_boot_ms) / 1000 for a, b in itertools.pairwise(msgs)]
     return 1.0 / statistics.median(gaps)
 
 
@@ -54,9 +55,7 @@ async def test_ardupilot_streams_nothing_unasked_then_only_what_one_link_asked_f
             other.conn.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             await gcs.heartbeat()
             unasked = await _collect(gcs, 1.5)  # 7.5 s simulated, across EKF alignment
-            assert set(unasked) == {"HEARTBEAT", "HOME_POSITION", "GPS_GLOBAL_ORIGIN"}, set(
-                unasked
-            )
+            assert set(unasked) == {"HEARTBEAT", "HOME_POSITION", "GPS_GLOBAL_ORIGIN"}, set(unasked)
             assert len(unasked["HOME_POSITION"]) == 1  # announced once, when home is set
 
             assert await gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, LPN, 200_000) == 0
