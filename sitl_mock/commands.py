@@ -302,6 +302,8 @@ def _cmd_capabilities(v: Vehicle, p: list[float], src: tuple[int, int], t_s: flo
 
 
 def _cmd_change_speed(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    if not math.isfinite(p[1]):
+        return DENIED
     if p[1] > 0:
         v.speed_override_mps = p[1]
         if v._target is not None:

@@ -8,6 +8,7 @@ Only the plain mission type is stored; fence and rally report empty and refuse u
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -157,6 +158,12 @@ class MissionProtocol:
 
     def _item(self, msg: M.MAVLink_message, src: Src, t_s: float) -> None:
         up = self._up
+        if not all(math.isfinite(c) for c in (msg.x, msg.y, msg.z)):
+            # a position that cannot be flown: refused, the transfer ends (mock's choice of
+            # MAV_MISSION_INVALID; both autopilots refuse invalid items with a MISSION_ACK)
+            self._ack(src, M.MAV_MISSION_INVALID, MISSION)
+            self._up = None
+            return
         if up is None:
             # our final ACK was lost: the partner resends the last item
             if self._last_upload == (src, msg.seq + 1):

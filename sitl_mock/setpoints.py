@@ -26,7 +26,8 @@ def from_local_ned(
     pos: tuple[float, float, float],
     yaw: float,
 ) -> Target | None:
-    """The target a setpoint asks for, or None for an unsupported frame or an empty mask.
+    """The target a setpoint asks for, or None for an unsupported frame, an empty mask or a
+    non-finite value in a field the mask uses.
 
     LOCAL_NED: absolute. LOCAL_OFFSET_NED: position relative to the vehicle. BODY_* frames:
     position offset and velocity rotated from the body (forward, right) by the current yaw.
@@ -40,14 +41,19 @@ def from_local_ned(
     v = [None if mask & b else w for b, w in zip(_IGNORE_VEL, vel, strict=True)]
     if all(x is None for x in p) and all(x is None for x in v):
         return None
+    yaw_t = None if mask & _IGNORE_YAW else msg.yaw
+    rate_t = None if mask & _IGNORE_YAW_RATE else msg.yaw_rate
+    used = [x for x in (*p, *v, yaw_t, rate_t) if x is not None]
+    if not all(math.isfinite(x) for x in used):
+        # PX4 drops setpoints with non-finite values (mavlink_receiver.cpp
+        # handle_message_set_position_target_local_ned, ``values_finite``)
+        return None
     if frame in _BODY:
         c, s = math.cos(yaw), math.sin(yaw)
         p = _rotate(p, c, s)
         v = _rotate(v, c, s)
     if frame != LOCAL_NED:
         p = [None if x is None else x + pos[i] for i, x in enumerate(p)]
-    yaw_t = None if mask & _IGNORE_YAW else msg.yaw
-    rate_t = None if mask & _IGNORE_YAW_RATE else msg.yaw_rate
     return Target(pos=p, vel=v, yaw_rad=yaw_t, yaw_rate_rps=rate_t)
 
 

@@ -33,6 +33,8 @@ from sitl_mock.streams import GPS_GLOBAL_ORIGIN, HOME_POSITION, StreamTable
 from sitl_mock.telemetry import Telemetry
 from swarmctl.grid import Cell
 
+_MIN_LIMIT, _MAX_LIMIT = 0.01, 1000.0  # kinematic limits the model accepts (SI units)
+
 
 @dataclass
 class VehicleEnv:
@@ -303,12 +305,17 @@ class Vehicle:
         return self.params[name] * scale
 
     def _refresh_limits(self) -> None:
+        # The autopilots store any value a PARAM_SET sends (range metadata is advisory); the
+        # point-mass model needs positive finite limits, so it clamps them (a mock limit).
+        def limit(role: str) -> float:
+            return min(max(self._role(role), _MIN_LIMIT), _MAX_LIMIT)
+
         self.limits = Limits(
-            speed_xy_mps=self._role("speed_xy"),
-            speed_up_mps=self._role("speed_up"),
-            speed_down_mps=self._role("speed_down"),
-            accel_mps2=self._role("accel"),
-            yaw_rate_dps=self._role("yaw_rate"),
+            speed_xy_mps=limit("speed_xy"),
+            speed_up_mps=limit("speed_up"),
+            speed_down_mps=limit("speed_down"),
+            accel_mps2=limit("accel"),
+            yaw_rate_dps=limit("yaw_rate"),
         )
 
     def _log(self, event: str, **fields: Any) -> None:

@@ -1,0 +1,172 @@
+"""Bounded fuzzing of a mock vehicle over real UDP: random and mutated MAVLink frames (bit flips,
+bad CRC, wrong lengths, truncation, MAVLink 1, unknown ids, extreme and non-finite values, raw
+garbage), after which the mock is still running and a normal pymavlink client still flies it.
+
+Every handler validates its inputs: no exception may reach the event loop or stop the tick.
+The frames come from a seeded generator, so a failure can be replayed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import random
+import socket
+from typing import Any
+
+import pytest
+from pymavlink.dialects.v10 import ardupilotmega as M1
+from pymavlink.dialects.v20 import ardupilotmega as M
+
+from tests.sitl_mock.clients import Pymav, fleet, mavutil, until
+
+EXTREMES = (float("nan"), float("inf"), float("-inf"), 3e38, -3e38, 0.0, -1.0, 65536.0, 4.3e9)
+COMMANDS = (511, 510, 512, 400, 22, 176, 21, 20, 300, 178, 224, 520, 31000, 246)
+PARAMS = (
+    b"MIS_TAKEOFF_ALT",
+    b"WPNAV_SPEED",
+    b"MAV_SYS_ID",
+    b"MPC_XY_VEL_MAX",
+    b"\xff\xfe",
+    b"X" * 16,
+)
+#: datagrams sent between two pauses that let the mock's loop run
+BURST = 50
+
+
+def _value(rng: random.Random) -> float:
+    return rng.choice(EXTREMES) if rng.random() < 0.5 else rng.uniform(-1e6, 1e6)
+
+
+def _message(rng: random.Random) -> Any:
+    v = lambda: _value(rng)  # noqa: E731
+    kind = rng.randrange(8)
+    if kind == 0:
+        return M.MAVLink_command_long_message(
+            1, 1, rng.choice(COMMANDS), 0, *[v() for _ in range(7)]
+        )
+    if kind == 1:
+        big = (rng.randrange(-(2**31), 2**31) for _ in range(2))
+        return M.MAVLink_command_int_message(
+            1, 1, 0, rng.choice(COMMANDS), 0, 0, v(), v(), v(), v(), *big, v()
+        )
+    if kind == 2:
+        frame = rng.choice((0, 1, 7, 8, 9, 12, 99))
+        return M.MAVLink_set_position_target_local_ned_message(
+            0, 1, 1, frame, rng.randrange(65536), *[v() for _ in range(11)]
+        )
+    if kind == 3:
+        return M.MAVLink_param_set_message(1, 1, rng.choice(PARAMS), v(), rng.randrange(256))
+    if kind == 4:
+        return M.MAVLink_mission_item_message(
+            1, 1, rng.randrange(65536), rng.randrange(256), rng.choice((16, 21, 22, 178, 20, 9999)),
+            0, 1, *[v() for _ in range(7)], 0,
+        )  # fmt: skip
+    if kind == 5:
+        return M.MAVLink_mission_count_message(1, 1, rng.randrange(65536), rng.randrange(256))
+    if kind == 6:
+        return M.MAVLink_request_data_stream_message(
+            1, 1, rng.randrange(256), rng.randrange(65536), rng.randrange(256)
+        )
+    return M.MAVLink_set_mode_message(1, rng.randrange(256), rng.randrange(2**32))
+
+
+def frames(seed: int, count: int) -> list[bytes]:
+    """``count`` datagrams: valid frames with extreme values, and their mutations."""
+    rng = random.Random(seed)
+    v2 = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    v1 = M1.MAVLink(None, srcSystem=255, srcComponent=190)
+    out = []
+    for _ in range(count):
+        buf = bytearray(_message(rng).pack(v2))
+        mutation = rng.randrange(8)
+        if mutation == 1:  # bit flips
+            for _ in range(rng.randrange(1, 5)):
+                buf[rng.randrange(len(buf))] ^= 1 << rng.randrange(8)
+        elif mutation == 2:  # bad CRC
+            buf[-1] ^= 0xFF
+        elif mutation == 3:  # wrong payload length
+            buf[1] = rng.randrange(256)
+        elif mutation == 4:  # truncated
+            del buf[rng.randrange(1, len(buf)) :]
+        elif mutation == 5:  # MAVLink 1
+            cmd = M1.MAVLink_command_long_message(
+                1, 1, rng.choice(COMMANDS), 0, *[_value(rng) for _ in range(7)]
+            )
+            buf = bytearray(cmd.pack(v1))
+        elif mutation == 6:  # unknown message id
+            buf[7:10] = rng.randrange(2**24).to_bytes(3, "little")
+        elif mutation == 7:  # garbage
+            buf = bytearray(rng.randrange(256) for _ in range(rng.randrange(1, 300)))
+        out.append(bytes(buf))
+    return out
+
+
+async def _blast(endpoint: str, datagrams: list[bytes]) -> None:
+    """Send the datagrams from the endpoint's port (where the vehicle talks to)."""
+    port = int(endpoint.rsplit(":", 1)[1])
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", port))
+        s.settimeout(5.0)
+        _, vehicle = await asyncio.to_thread(s.recvfrom, 4096)  # its first telemetry
+        for i, data in enumerate(datagrams):
+            s.sendto(data, vehicle)
+            if i % BURST == BURST - 1:
+                await asyncio.sleep(0.002)
+    await asyncio.sleep(0.3)
+
+
+async def _recover_and_fly(mock: Any, autopilot: str) -> None:
+    """What an operator does after garbage on the link: put the parameters back, land if it
+    is flying, then a whole normal flight: arm, take off, land, disarmed."""
+    v = mock.vehicles[0]
+    gcs = Pymav(mock.endpoints[0])
+    try:
+        await gcs.heartbeat()
+        for name, value in v.flavour.params.items():
+            value = v.sysid if name in ("MAV_SYS_ID", "MAV_SYSID") else value
+            gcs.conn.mav.param_set_send(1, 1, name.encode(), value, M.MAV_PARAM_TYPE_REAL32)
+        speed = v.flavour.roles["speed_xy"][0]
+        await until(lambda: v.params[speed] == v.flavour.params[speed], 3, "parameters restored")
+        if v.armed:
+            assert await gcs.command(M.MAV_CMD_NAV_LAND) == M.MAV_RESULT_ACCEPTED
+            await until(lambda: not v.armed, 30, "landed after the fuzz")
+        if autopilot == "ardupilot":
+            await until(v.ekf_position_ok, 5, "EKF aligned")
+            gcs.conn.set_mode("GUIDED")
+            await gcs.recv("HEARTBEAT", 3, lambda m: mavutil.mode_string_v10(m) == "GUIDED")
+        assert await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+        alt = float("nan") if autopilot == "px4" else 2.5
+        assert await gcs.command(M.MAV_CMD_NAV_TAKEOFF, *[0.0] * 6, alt) == M.MAV_RESULT_ACCEPTED
+        await until(lambda: v.position_ned[2] < -2.2, 10, "climb")
+        assert await gcs.command(M.MAV_CMD_NAV_LAND) == M.MAV_RESULT_ACCEPTED
+        await until(lambda: not v.armed, 20, "landed and disarmed")
+        assert not v.crashed
+    finally:
+        gcs.close()
+
+
+async def _fuzz(autopilot: str, count: int, seed: int) -> None:
+    loop = asyncio.get_running_loop()
+    errors: list[dict] = []
+    previous = loop.get_exception_handler()
+    loop.set_exception_handler(lambda _loop, context: errors.append(context))
+    try:
+        async with fleet(autopilot, speedup=20.0, ekf_align_s=0.5) as mock:
+            await _blast(mock.endpoints[0], frames(seed, count))
+            assert not mock._task.done(), "the tick stopped"
+            assert mock.handled > count // 10  # most valid frames were acted on
+            await _recover_and_fly(mock, autopilot)
+    finally:
+        loop.set_exception_handler(previous)
+    assert errors == []
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+async def test_5000_fuzzed_frames_then_a_normal_flight(autopilot: str) -> None:
+    await _fuzz(autopilot, 5_000, seed=0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+async def test_100000_fuzzed_frames_then_a_normal_flight(autopilot: str) -> None:
+    await _fuzz(autopilot, 100_000, seed=1)
