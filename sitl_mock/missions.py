@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 Src = tuple[int, int]
+#: items the vehicle flies to (mission_exec): their x, y, z must be finite
+POSITION_COMMANDS = frozenset({M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_TAKEOFF})
 MISSION = M.MAV_MISSION_TYPE_MISSION
 
 
@@ -64,7 +66,8 @@ def item_from(msg: M.MAVLink_message) -> Item:
         x, y = msg.x, msg.y
     else:
         scale = 1e7 if msg.frame in _FLOAT_FRAMES_SCALED else 1e4
-        x, y = int(round(msg.x * scale)), int(round(msg.y * scale))
+        # items without a position (DO_*) may carry NaN there, as MAVSDK sends them
+        x, y = (int(round(c * scale)) if math.isfinite(c) else 0 for c in (msg.x, msg.y))
     return Item(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, params, x, y, msg.z)
 
 
@@ -158,7 +161,9 @@ class MissionProtocol:
 
     def _item(self, msg: M.MAVLink_message, src: Src, t_s: float) -> None:
         up = self._up
-        if not all(math.isfinite(c) for c in (msg.x, msg.y, msg.z)):
+        if msg.command in POSITION_COMMANDS and not all(
+            math.isfinite(c) for c in (msg.x, msg.y, msg.z)
+        ):
             # a position that cannot be flown: refused, the transfer ends (mock's choice of
             # MAV_MISSION_INVALID; both autopilots refuse invalid items with a MISSION_ACK)
             self._ack(src, M.MAV_MISSION_INVALID, MISSION)
