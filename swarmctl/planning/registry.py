@@ -7,6 +7,7 @@ from typing import Any
 
 from swarmctl.errors import UserError
 from swarmctl.planning.algorithms.cme import CME, CMEParams
+from swarmctl.planning.algorithms.coordinated import Coordinated, CoordinatedParams
 from swarmctl.planning.algorithms.gwo import GWOParams, GWOPlanner
 from swarmctl.planning.algorithms.gwo_iql import GWOIQL, GWOIQLParams
 from swarmctl.planning.algorithms.iql import IQL, PlainIQLParams
@@ -27,6 +28,7 @@ _PLANNERS: dict[str, tuple[type, type]] = {
     "minpos": (MinPos, MinPosParams),
     "iql": (IQL, PlainIQLParams),
     "gwo-iql": (GWOIQL, GWOIQLParams),
+    "coordinated": (Coordinated, CoordinatedParams),
 }
 
 ALGORITHMS: tuple[str, ...] = tuple(_PLANNERS)

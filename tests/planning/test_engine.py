@@ -24,6 +24,7 @@ def test_registry_order_and_param_errors():
         "minpos",
         "iql",
         "gwo-iql",
+        "coordinated",
     )
     with pytest.raises(UserError, match=r"planner\.params\.bogus.*valid: .*alpha"):
         make_planner("gwo-iql", {"bogus": 1})

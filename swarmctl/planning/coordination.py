@@ -1,0 +1,191 @@
+"""Fleet-wide target assignment on the shared belief (the ``coordinated`` planner, and the
+coordinated guide of ``gwo-iql``).
+
+Whenever some UAV needs a target (it saw its target, was refused or collided), the reachable frontier cells are grouped into clusters (square bins of
+``cluster_cells`` cells, the size of about two sensor footprints, as TARE groups its
+exploration sub-spaces). Each live UAV's path distance to each cluster is read from one BFS tree
+per UAV. The cost of cluster ``k`` for UAV ``a`` is::
+
+    C[a, k] = steps(a, k) + w_pocket * cells(k) + w_home * home(k)
+              - hysteresis * [k holds a's current target]
+
+with ``cells(k)`` the frontier cells of the cluster ``a`` reaches (small pockets first: the
+nearest-frontier rule leaves them behind and pays the way back later) and ``home(k)`` the
+Chebyshev distance of the cluster's nearest cell from the nearest start cell (0 by default).
+
+The UAVs are assigned to distinct clusters by the optimal (Hungarian) assignment,
+``scipy.optimize.linear_sum_assignment`` (Burgard et al. 2005 assign targets jointly; the
+Hungarian method replaces their greedy sequential choice). UAVs left over when there are fewer
+clusters than UAVs are assigned again over the clusters, each cluster already taken costing
+``share_penalty`` more per UAV holding it: a UAV that finished its region helps the others.
+The other UAVs take part in that assignment too: a UAV keeps its current target while its
+cluster stays assigned to it (hysteresis, so it does not dither between cells of one cluster);
+otherwise it takes the nearest cell of its cluster that no other UAV targets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from swarmctl.planning.navigation import Goal, Navigator
+from swarmctl.planning.params import require
+from swarmctl.planning.scoring import footprint_radius
+from swarmctl.planning.view import PlannerView
+
+
+@dataclass(frozen=True)
+class CoordinationParams:
+    """Parameters of the fleet-wide assignment."""
+
+    cluster_cells: int = 0
+    """Side of the square bins that group frontier cells (0 = 2 x sensor footprint + 2)."""
+    hysteresis_steps: float = 4.0
+    """A UAV's current cluster costs this many steps less (it switches only for a clearly
+    better one)."""
+    share_penalty: float = 20.0
+    """Extra cost per UAV already assigned to a cluster, for the UAVs left over."""
+    w_pocket: float = 1.0
+    """Steps added per frontier cell of the cluster: small pockets (dead ends, corners) are
+    cleared before the UAV moves on, instead of being left behind for a long way back."""
+    w_home: float = 0.0
+    """Weight of a cluster's distance (Chebyshev, cells) from the nearest start cell."""
+
+    def check(self) -> None:
+        require(self.cluster_cells >= 0, "cluster_cells", "must be >= 0")
+        require(self.hysteresis_steps >= 0, "hysteresis_steps", "must be >= 0")
+        require(self.share_penalty >= 0, "share_penalty", "must be >= 0")
+        require(self.w_pocket >= 0, "w_pocket", "must be >= 0")
+
+
+def cluster_side(params: CoordinationParams, view: PlannerView) -> int:
+    return params.cluster_cells or 2 * footprint_radius(view.belief) + 2
+
+
+def assign_clusters(cost: np.ndarray, share_penalty: float) -> list[int]:
+    """Cluster index per agent (row): optimal one-to-one assignment first, then the agents left
+    over in rounds, each taken cluster costing ``share_penalty`` more per agent holding it."""
+    n_agents, n_clusters = cost.shape
+    out = [-1] * n_agents
+    load = np.zeros(n_clusters)
+    left = list(range(n_agents))
+    while left:
+        sub = cost[left] + share_penalty * load[None, :]
+        rows, cols = linear_sum_assignment(sub)
+        for r, k in zip(rows.tolist(), cols.tolist(), strict=True):
+            out[left[r]] = k
+            load[k] += 1
+        left = [a for i, a in enumerate(left) if i not in set(rows.tolist())]
+    return out
+
+
+class Coordinator:
+    """Chooses every live UAV's target frontier cell jointly (see the module docstring)."""
+
+    def __init__(self, params: CoordinationParams) -> None:
+        self.params = params
+        self.targets: dict[str, int] = {}
+        self.home: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.targets = {}
+        self.home = None
+
+    def assign(self, view: PlannerView, nav: Navigator) -> dict[str, int]:
+        """Target frontier cell per live UAV with a reachable frontier; routes of UAVs whose
+        target changed are dropped from ``nav`` so that it routes them anew."""
+        belief = view.belief
+        cols = belief.shape[1]
+        side = cluster_side(self.params, view)
+        agents = list(view.order)
+        for a in agents:  # the navigator's own reactions, done first so they count here
+            if a in view.collided:
+                route = nav.routes.pop(a, None)
+                if route is not None:
+                    belief.blacklist.add(route.target)
+            if a in view.refused:
+                nav.routes.pop(a, None)
+        if self.home is None:
+            self.home = np.array([view.positions[a] for a in agents], dtype=float)
+        live_front = belief.frontier.cells - belief.blacklist
+        if not live_front:
+            self.targets = {}
+            return self.targets
+        if not self._needed(view, nav, live_front):
+            return self.targets
+        self.targets = {}
+        # per agent and cluster: its cells by distance (the goals come in distance order)
+        best: list[dict[int, list[tuple[int, int]]]] = []
+        for a in agents:
+            result = nav.search(view, a, 0, -1, avoid_others=a in view.refused)
+            mine: dict[int, list[tuple[int, int]]] = {}
+            for g, d, _ in result.goals:
+                r, c = divmod(g, cols)
+                mine.setdefault((r // side) * cols + c // side, []).append((d, g))
+            best.append(mine)
+        keys = sorted(set().union(*best))
+        if not keys:
+            return self.targets
+        index = {k: i for i, k in enumerate(keys)}
+        unreachable = 1e9
+        cost = np.full((len(agents), len(keys)), unreachable)
+        current: dict[str, int] = {}
+        for i, a in enumerate(agents):
+            for k, cells in best[i].items():
+                cost[i, index[k]] = (
+                    cells[0][0]
+                    + self._home_cost(cells[0][1], cols)
+                    + self.params.w_pocket * len(cells)
+                )
+            route = nav.routes.get(a)
+            if route is not None and route.target in live_front:
+                r, c = divmod(route.target, cols)
+                k = (r // side) * cols + c // side
+                if k in best[i]:
+                    current[a] = k
+                    cost[i, index[k]] -= self.params.hysteresis_steps
+        picks = assign_clusters(cost, self.params.share_penalty)
+        taken: set[int] = set()
+        for i, a in enumerate(agents):
+            k = keys[picks[i]]
+            if k not in best[i]:
+                nav.drop(a)  # no reachable frontier for this UAV
+                continue
+            route = nav.routes.get(a)
+            if current.get(a) == k and route is not None and route.target not in taken:
+                self.targets[a] = route.target
+            else:
+                nav.drop(a)
+                cells = best[i][k]
+                free = [g for _, g in cells if g not in taken]
+                self.targets[a] = free[0] if free else cells[0][1]
+            taken.add(self.targets[a])
+        return self.targets
+
+    def _needed(self, view: PlannerView, nav: Navigator, live_front: set[int]) -> bool:
+        """A new assignment is due when some UAV has no valid route (it saw its target, was
+        refused or collided, or joined): otherwise every UAV keeps its target (hysteresis)."""
+        for a in view.order:
+            route = nav.routes.get(a)
+            if route is None or route.target not in live_front or self.targets.get(a) is None:
+                return True
+        return False
+
+    def _home_cost(self, cell: int, cols: int) -> float:
+        if not self.params.w_home or self.home is None:
+            return 0.0
+        rc = np.array(divmod(cell, cols), dtype=float)
+        return self.params.w_home * float(np.abs(self.home - rc).max(axis=1).min())
+
+    def choose(self, agent: str, goals: Sequence[Goal]) -> int | None:
+        """Index in ``goals`` of the agent's assigned target (None = hold: nothing assigned)."""
+        target = self.targets.get(agent)
+        if target is None:
+            return None
+        for n, goal in enumerate(goals):
+            if goal[0] == target:
+                return n
+        return 0 if goals else None
