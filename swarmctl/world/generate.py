@@ -1,4 +1,6 @@
-"""Deterministic map generators: mazes, road-map street grids and twin-bore road tunnels.
+"""Deterministic map generators: mazes, road-map street grids and twin-bore road tunnels, and
+the tunnel suite's layouts (:mod:`swarmctl.world.tunnels`: bent twin bores, room-and-pillar
+mines, metro stations and junctions).
 
 ``generate(kind, seed, **params)`` returns a ``bool`` array (True = blocked) whose border is all
 wall and whose free space is one connected component (8-connected without corner cutting, as
@@ -14,6 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from swarmctl.planning.paths import UNREACHABLE, distance_field
+from swarmctl.world.tunnels import (
+    MetroParams,
+    MineParams,
+    TwinBoreParams,
+    metro,
+    room_and_pillar,
+    twin_bores,
+)
 
 
 @dataclass(frozen=True)
@@ -363,6 +373,9 @@ _KINDS: dict[str, tuple[type, Callable[..., np.ndarray]]] = {
     "maze": (MazeParams, _maze),
     "roadmap": (RoadmapParams, _roadmap),
     "tunnel": (TunnelParams, _tunnel),
+    "twin-bore": (TwinBoreParams, twin_bores),
+    "mine": (MineParams, room_and_pillar),
+    "metro": (MetroParams, metro),
 }
 
 KINDS: tuple[str, ...] = tuple(_KINDS)
