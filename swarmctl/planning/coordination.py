@@ -6,12 +6,10 @@ Whenever some UAV needs a target (it saw its target, was refused or collided), t
 exploration sub-spaces). Each live UAV's path distance to each cluster is read from one BFS tree
 per UAV. The cost of cluster ``k`` for UAV ``a`` is::
 
-    C[a, k] = steps(a, k) + w_pocket * cells(k) + w_home * home(k)
-              - hysteresis * [k holds a's current target]
+    C[a, k] = steps(a, k) + w_pocket * cells(k) - hysteresis * [k holds a's current target]
 
 with ``cells(k)`` the frontier cells of the cluster ``a`` reaches (small pockets first: the
-nearest-frontier rule leaves them behind and pays the way back later) and ``home(k)`` the
-Chebyshev distance of the cluster's nearest cell from the nearest start cell (0 by default).
+nearest-frontier rule leaves them behind and pays the way back later).
 
 The UAVs are assigned to distinct clusters by the optimal (Hungarian) assignment,
 ``scipy.optimize.linear_sum_assignment`` (Burgard et al. 2005 assign targets jointly; the
@@ -51,8 +49,6 @@ class CoordinationParams:
     w_pocket: float = 1.0
     """Steps added per frontier cell of the cluster: small pockets (dead ends, corners) are
     cleared before the UAV moves on, instead of being left behind for a long way back."""
-    w_home: float = 0.0
-    """Weight of a cluster's distance (Chebyshev, cells) from the nearest start cell."""
 
     def check(self) -> None:
         require(self.cluster_cells >= 0, "cluster_cells", "must be >= 0")
@@ -88,11 +84,9 @@ class Coordinator:
     def __init__(self, params: CoordinationParams) -> None:
         self.params = params
         self.targets: dict[str, int] = {}
-        self.home: np.ndarray | None = None
 
     def reset(self) -> None:
         self.targets = {}
-        self.home = None
 
     def assign(self, view: PlannerView, nav: Navigator) -> dict[str, int]:
         """Target frontier cell per live UAV with a reachable frontier; routes of UAVs whose
@@ -108,8 +102,6 @@ class Coordinator:
                     belief.blacklist.add(route.target)
             if a in view.refused:
                 nav.routes.pop(a, None)
-        if self.home is None:
-            self.home = np.array([view.positions[a] for a in agents], dtype=float)
         live_front = belief.frontier.cells - belief.blacklist
         if not live_front:
             self.targets = {}
@@ -135,11 +127,7 @@ class Coordinator:
         current: dict[str, int] = {}
         for i, a in enumerate(agents):
             for k, cells in best[i].items():
-                cost[i, index[k]] = (
-                    cells[0][0]
-                    + self._home_cost(cells[0][1], cols)
-                    + self.params.w_pocket * len(cells)
-                )
+                cost[i, index[k]] = cells[0][0] + self.params.w_pocket * len(cells)
             route = nav.routes.get(a)
             if route is not None and route.target in live_front:
                 r, c = divmod(route.target, cols)
@@ -173,12 +161,6 @@ class Coordinator:
             if route is None or route.target not in live_front or self.targets.get(a) is None:
                 return True
         return False
-
-    def _home_cost(self, cell: int, cols: int) -> float:
-        if not self.params.w_home or self.home is None:
-            return 0.0
-        rc = np.array(divmod(cell, cols), dtype=float)
-        return self.params.w_home * float(np.abs(self.home - rc).max(axis=1).min())
 
     def choose(self, agent: str, goals: Sequence[Goal]) -> int | None:
         """Index in ``goals`` of the agent's assigned target (None = hold: nothing assigned)."""
