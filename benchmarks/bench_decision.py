@@ -6,7 +6,8 @@ mid-exploration, for every algorithm.
 Each algorithm explores the same generated map with the same starts: ``--warmup`` joint steps
 untimed, then ``--decisions`` timed ``decide()`` calls (each followed by an untimed
 ``advance``). All algorithms are measured side by side in one run, so their ratios are
-comparable even on a noisy machine. Target: p99 < 5 ms.
+comparable even on a noisy machine. Target (issue 9): p99 < 1 ms for every algorithm, also at
+the end of an exploration (``--warmup 1000``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from swarmctl.sensor import SensorModel
 from swarmctl.world.generate import generate
 from swarmctl.world.truth import World
 
-TARGET_P99_MS = 5.0
+TARGET_P99_MS = 1.0
 UAVS = 8
 SIZE = 128
 

@@ -3,7 +3,8 @@ second and peak memory.
 
     python benchmarks/bench_suite.py [--runs 20] [--jobs 2]
 
-Target: all 8 algorithms x 6 scenarios x 20 runs in under 120 s with 2 jobs.
+Target (issue 9): all algorithms (the paper's 8 and ``coordinated``) x 6 scenarios x 20 runs in
+under 30 s with 2 jobs.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import sys
 from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
 from swarmctl.planning.registry import ALGORITHMS
 
-TARGET_WALL_S = 120.0
+TARGET_WALL_S = 30.0
 
 
 def main(argv: list[str] | None = None) -> int:

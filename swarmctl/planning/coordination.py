@@ -109,37 +109,45 @@ class Coordinator:
         if not self._needed(view, nav, live_front):
             return self.targets
         self.targets = {}
-        # per agent and cluster: its cells by distance (the goals come in distance order)
-        best: list[dict[int, list[tuple[int, int]]]] = []
-        for a in agents:
-            result = nav.search(view, a, 0, -1, avoid_others=a in view.refused)
-            mine: dict[int, list[tuple[int, int]]] = {}
-            for g, d, _ in result.goals:
-                r, c = divmod(g, cols)
-                mine.setdefault((r // side) * cols + c // side, []).append((d, g))
-            best.append(mine)
-        keys = sorted(set().union(*best))
-        if not keys:
-            return self.targets
-        index = {k: i for i, k in enumerate(keys)}
+        # per agent: its reachable frontier cells in distance order, their distances and
+        # cluster keys; per cluster its nearest cell (the first in that order) and cell count
+        rows = belief.shape[0]
+        bins = -(-cols // side)
+        n_keys = -(-rows // side) * bins
         unreachable = 1e9
-        cost = np.full((len(agents), len(keys)), unreachable)
+        found = []
+        full = np.full((len(agents), n_keys), unreachable)
+        for i, a in enumerate(agents):
+            goals = nav.search(view, a, 0, -1, avoid_others=a in view.refused).goals
+            arr = np.array(goals, dtype=np.int64).reshape(-1, 3)
+            r, c = np.divmod(arr[:, 0], cols)
+            keys = (r // side) * bins + c // side
+            order = np.arange(keys.size)
+            first = np.full(n_keys, -1, dtype=np.int64)
+            first[keys[::-1]] = order[::-1]  # the last write wins: the nearest cell of each
+            counts = np.bincount(keys, minlength=n_keys)
+            hit = first >= 0
+            full[i, hit] = arr[first[hit], 1] + self.params.w_pocket * counts[hit]
+            found.append((arr[:, 0], keys))
+        present = np.flatnonzero((full < unreachable).any(axis=0))
+        if present.size == 0:
+            return self.targets
+        cost = full[:, present]
         current: dict[str, int] = {}
         for i, a in enumerate(agents):
-            for k, cells in best[i].items():
-                cost[i, index[k]] = cells[0][0] + self.params.w_pocket * len(cells)
             route = nav.routes.get(a)
             if route is not None and route.target in live_front:
                 r, c = divmod(route.target, cols)
-                k = (r // side) * cols + c // side
-                if k in best[i]:
+                key = (r // side) * bins + c // side
+                k = int(np.searchsorted(present, key))
+                if k < present.size and present[k] == key and cost[i, k] < unreachable:
                     current[a] = k
-                    cost[i, index[k]] -= self.params.hysteresis_steps
+                    cost[i, k] -= self.params.hysteresis_steps
         picks = assign_clusters(cost, self.params.share_penalty)
         taken: set[int] = set()
         for i, a in enumerate(agents):
-            k = keys[picks[i]]
-            if k not in best[i]:
+            k = picks[i]
+            if cost[i, k] >= unreachable:
                 nav.drop(a)  # no reachable frontier for this UAV
                 continue
             route = nav.routes.get(a)
@@ -147,9 +155,10 @@ class Coordinator:
                 self.targets[a] = route.target
             else:
                 nav.drop(a)
-                cells = best[i][k]
-                free = [g for _, g in cells if g not in taken]
-                self.targets[a] = free[0] if free else cells[0][1]
+                cells, keys = found[i]
+                mine = cells[keys == present[k]].tolist()
+                free = [g for g in mine if g not in taken]
+                self.targets[a] = free[0] if free else mine[0]
             taken.add(self.targets[a])
         return self.targets
 

@@ -200,7 +200,8 @@ class PathFinder:
     """Nearest-goal searches on a byte map that changes over time (the belief).
 
     Same results as :func:`search` on the map's current bytes. A search first runs in plain
-    Python with at most ``budget`` expanded cells (cheap when the goals are near); past that,
+    Python with at most ``budget`` expanded cells (cheap when the goals are near; a search with
+    no cut-off at all, which walks the whole reachable map, skips it); past that,
     the compiled BFS of the whole reachable map answers, and its tree is kept for later
     searches from the same sources until :meth:`changed` is called (the other planners' and
     UAVs' searches of one joint step reuse it), at most ``max_trees`` of them (oldest dropped).
@@ -247,6 +248,9 @@ class PathFinder:
         """:func:`search` with these arguments on the current map (see the class docstring)."""
         key = (tuple(sources), frozenset(avoid))
         tree = self._trees.get(key)
+        walks_all = max_goals <= 0 and max_dist < 0 and slack < 0  # no cut-off: the whole map
+        if tree is None and walks_all:
+            tree = self._tree(key)
         if tree is None:
             args = (goals, max_goals, avoid, excluded, max_dist, slack)
             result = search(
