@@ -1,12 +1,17 @@
-"""Write ``docs/results.md`` from the JSON of a paper-suite run, so every number in it comes from
-that run:
+"""Write ``docs/results.md`` from the JSON of a paper-suite run and of a tunnel-suite run, so
+every number in it comes from those runs:
 
-    swarmctl bench --suite paper --runs 20 --seed 0 --json results.json
-    python benchmarks/paper_results.py results.json [--out docs/results.md]
+    swarmctl bench --suite paper --runs 20 --seed 0 --json benchmarks/results/paper.json
+    swarmctl bench --suite tunnels --runs 20 --seed 0 --json benchmarks/results/tunnels.json
+    python benchmarks/paper_results.py benchmarks/results/paper.json \
+        --tunnels benchmarks/results/tunnels.json [--out docs/results.md]
 
 The tables are ``swarmctl bench``'s own; the statements about the paper's ordering are computed
 from the same document (``beats``: reached the metric in more runs, or in as many runs with a
-better mean; marked "within CI" when the two 95 % intervals overlap).
+better mean; marked "within CI" when the two 95 % intervals overlap); issue 9's targets for
+``coordinated`` by :mod:`swarmctl.benchtargets`. The figure of steps per planner over every
+scenario is written next to the document (``--figure``). ``tests/bench/test_published_results``
+checks that the committed document is this script's output for the committed JSON files.
 """
 
 from __future__ import annotations
@@ -20,8 +25,14 @@ from pathlib import Path
 from typing import Any
 
 from swarmctl.benchout import markdown_tables
+from swarmctl.benchtargets import METRICS as TARGET_METRICS
+from swarmctl.benchtargets import targets_table
 
 OURS = "gwo-iql"
+COORDINATED = "coordinated"
+FIGURE = "img/steps-per-planner.png"
+#: tunnel-suite bound targets of issue 9 (mean ÷ lower bound)
+TUNNEL_BOUNDS = {"steps_to_all_victims": 1.5, "steps_to_full_map": 2.0}
 #: (label, key path in a result, True when larger is better)
 METRICS: tuple[tuple[str, tuple[str, ...], bool], ...] = (
     ("steps to all victims (the one victim on maze maps)", ("steps_to_all_victims",), False),
@@ -157,25 +168,136 @@ def ordering_statements(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
-def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
+def tunnel_table(doc: dict[str, Any]) -> list[str]:
+    """One row per tunnel layout: the bounds and each planner's mean steps (victims / map)."""
+    algs = doc["algorithms"]
+    lines = [
+        "| Layout | UAVs | Victims | bound | " + " | ".join(algs) + " |",
+        "|---|---|---|---|" + "---|" * len(algs),
+    ]
+
+    def cell(res: dict[str, Any]) -> str:
+        def one(m: dict[str, Any]) -> str:
+            if m["mean"] is None:
+                return "-"
+            text = f"{m['mean']:.0f}"
+            return text if m["runs"] == doc["runs"] else f"{text} ({m['runs']}/{doc['runs']})"
+
+        return f"{one(res['steps_to_all_victims'])} / {one(res['steps_to_full_map'])}"
+
+    for sc in doc["scenarios"]:
+        lb = sc["lower_bound"]
+        bound = f"{lb['steps_to_all_victims']} / {lb['steps_to_full_map']}"
+        cells = [cell(sc["results"][a]) for a in algs]
+        lines.append(f"| {sc['name']} | {sc['agents']} | {sc['victims']} | {bound} | "
+                     + " | ".join(cells) + " |")
+    return lines
+
+
+def bound_tightness(doc: dict[str, Any]) -> list[str]:
+    """Per metric: the range over scenarios of (best planner's mean ÷ lower bound)."""
+    lines = []
+    for metric in TARGET_METRICS:
+        ratios = []
+        for sc in doc["scenarios"]:
+            means = [r[metric]["mean"] for r in sc["results"].values()]
+            best = min((m for m in means if m is not None), default=None)
+            bound = sc["lower_bound"][metric]
+            if best is not None and bound:
+                ratios.append((best / bound, sc["name"]))
+        if ratios:
+            lo, hi = min(ratios), max(ratios)
+            lines.append(
+                f"- {metric.replace('_', ' ')}: the best planner's mean is {lo[0]:.2f} ({lo[1]}) to "
+                f"{hi[0]:.2f} ({hi[1]}) times the lower bound."
+            )
+    return lines
+
+
+WHY = """Why the targets are missed (what the runs show, read from the tables above):
+
+- Steps to all victims on the single-UAV maze maps are decided by which branch a UAV takes
+  first at each junction, a choice no planner can make well on a map it has not seen: the
+  frontier baselines that share the navigator's tie-break order all take the same branches and
+  find the victim early on these three maps, `coordinated` orders its clusters differently and
+  takes branches that lead away from the victims. With one UAV there is nothing to coordinate,
+  so the assignment cannot help there.
+- On the tunnel suite and the road maps the joint assignment spreads the fleet, but the best
+  of eight other planners per scenario is a strong reference: with twenty runs the stochastic
+  ones (random, gwo, iql, gwo-iql) reach a good mean on some layouts, and the deterministic
+  frontier planners each win the layouts whose geometry suits their rule. `coordinated` is near
+  the best on most layouts, not 15 % ahead of it.
+- Bounds: the relaxation lets UAVs pass through each other and know the map, and the whole-map
+  bound cannot see the re-crossing of street grids and wide tunnels (only one-cell corridors
+  are bridges), so part of every ratio is the bounds' slack; the brute-force tests show how
+  close they are on small maps.
+"""
+
+
+def render(
+    doc: dict[str, Any],
+    date: str,
+    commit: str | None = None,
+    tunnels: dict[str, Any] | None = None,
+) -> str:
+    command = [doc["command"] + " --json benchmarks/results/paper.json"]
+    args = "benchmarks/results/paper.json"
+    if tunnels is not None:
+        command.append(tunnels["command"] + " --json benchmarks/results/tunnels.json")
+        args += " --tunnels benchmarks/results/tunnels.json"
     parts = [
-        "# Results: the paper suite",
+        "# Results: the paper suite and the tunnel suite",
         "",
         f"Produced by (on a shared {os.cpu_count()}-CPU machine; compute times are indicative):",
         "",
         "```",
-        doc["command"] + " --json results.json",
-        "python benchmarks/paper_results.py results.json"
+        *command,
+        f"python benchmarks/paper_results.py {args}"
         + (f" --commit {commit}" if commit else "")
         + f"   # {date}",
         "```",
         "",
         (f"Code: commit `{commit}` with no uncommitted changes. " if commit else "")
-        + f"Wall time of the run: {doc['wall_time_s']:.0f} s. See `docs/bench.md` for the metrics. "
+        + f"Wall time of the paper run: {doc['wall_time_s']:.0f} s"
+        + (f", of the tunnel run: {tunnels['wall_time_s']:.0f} s" if tunnels else "")
+        + ". See `docs/bench.md` for the metrics. "
         "Learning is online: every run starts gwo-iql and iql from fresh Q-tables (carrying "
-        "tables over missions is measured in `docs/learning.md`).",
+        "tables over missions is measured in `docs/learning.md`). The lower bounds are the "
+        "oracle's (`docs/algorithms.md`, Oracle bounds).",
         "",
-        markdown_tables(doc),
+    ]
+    if COORDINATED in doc["algorithms"]:
+        parts += ["## `coordinated` against issue 9's targets", ""]
+        parts += [
+            "Gain = fewer steps than the other planner of smallest suite mean (the mean over "
+            "scenarios of the per-scenario means); worst = the largest per-scenario ratio of "
+            "`coordinated`'s mean to the best other planner's mean on that scenario; the bound "
+            "column is the suite mean of `coordinated`'s mean ÷ the scenario's lower bound.",
+            "",
+            "Paper suite:",
+            "",
+        ]
+        parts += targets_table(doc, COORDINATED, None)
+        if tunnels is not None:
+            parts += ["", "Tunnel suite:", ""]
+            parts += targets_table(tunnels, COORDINATED, TUNNEL_BOUNDS)
+        parts += ["", WHY]
+    figure_docs = {"paper": doc} | ({"tunnels": tunnels} if tunnels else {})
+    parts += [
+        "## Steps per planner over all scenarios",
+        "",
+        f"![steps per planner]({FIGURE})",
+        "",
+        "Each box: one planner's mean steps ÷ the scenario's lower bound over the scenarios of "
+        f"a suite ({', '.join(figure_docs)}); log scale, 1 = the bound.",
+        "",
+        "How tight the bounds are (best planner's mean ÷ bound):",
+        "",
+    ]
+    for name, d in figure_docs.items():
+        parts += [f"{name}:", ""] + bound_tightness(d) + [""]
+    parts += ["## The paper suite", "", markdown_tables(doc)]
+    parts += [
         "## Where the paper's ordering holds",
         "",
         f"The paper reports its method ({OURS}) ahead of every baseline on every map. Here, "
@@ -189,18 +311,50 @@ def render(doc: dict[str, Any], date: str, commit: str | None = None) -> str:
     parts += rank_table(doc)
     parts += ["", "Per baseline:"]
     parts += ordering_statements(doc)
+    if tunnels is not None:
+        parts += [
+            "",
+            "## The tunnel suite",
+            "",
+            f"Mean steps to all victims / to the whole map over {tunnels['runs']} runs (seed "
+            f"{tunnels['seed']}..); (k/n) = only k of n runs reached it. Layouts: "
+            "`missions/README.md`.",
+            "",
+        ]
+        parts += tunnel_table(tunnels)
     return "\n".join(parts) + "\n"
+
+
+def write_all(
+    paper: dict[str, Any],
+    tunnels: dict[str, Any] | None,
+    out: Path,
+    date: str,
+    commit: str | None,
+    figure: bool = True,
+) -> None:
+    """The document and, next to it, its figure."""
+    out.write_text(render(paper, date, commit, tunnels))
+    if figure:
+        from swarmctl.benchfig import steps_figure
+
+        path = out.parent / FIGURE
+        path.parent.mkdir(parents=True, exist_ok=True)
+        steps_figure({"paper": paper} | ({"tunnels": tunnels} if tunnels else {}), path)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("json", type=Path)
+    parser.add_argument("json", type=Path, help="summary of the paper-suite run")
+    parser.add_argument("--tunnels", type=Path, help="summary of the tunnel-suite run")
     parser.add_argument("--out", type=Path, default=Path("docs/results.md"))
     parser.add_argument("--commit", help="the commit the run was made from, for the record")
+    parser.add_argument("--date", help="the date to record (default: now, UTC)")
     args = parser.parse_args(argv)
     doc = json.loads(args.json.read_text())
-    date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
-    args.out.write_text(render(doc, date, args.commit))
+    tunnels = json.loads(args.tunnels.read_text()) if args.tunnels else None
+    date = args.date or datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    write_all(doc, tunnels, args.out, date, args.commit)
     print(f"wrote {args.out}")
     return 0
 

@@ -71,3 +71,43 @@ def write_figures(result: BenchResult, directory: Path) -> list[Path]:
         coverage_figure(sc, result.config.algorithms, path)
         paths.append(path)
     return paths
+
+
+def steps_figure(docs: dict[str, dict], path: Path) -> None:
+    """Steps per planner over every scenario of the summary documents ``docs`` (suite name ->
+    ``swarmctl bench --json`` document): one box per planner of ``mean steps / the scenario's
+    lower bound``, for all victims (left) and the whole map (right), suites side by side."""
+    metrics = (("steps_to_all_victims", "all victims"), ("steps_to_full_map", "whole map"))
+    algorithms = list(next(iter(docs.values()))["algorithms"])
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.8), dpi=110, sharey=True)
+    try:
+        for ax, (metric, label) in zip(axes, metrics, strict=True):
+            width = 0.8 / len(docs)
+            for s, (suite, doc) in enumerate(docs.items()):
+                data = []
+                for alg in algorithms:
+                    ratios = [
+                        sc["results"][alg][metric]["mean"] / sc["lower_bound"][metric]
+                        for sc in doc["scenarios"]
+                        if sc["results"][alg][metric]["mean"] is not None
+                        and sc["lower_bound"][metric]
+                    ]
+                    data.append(ratios)
+                pos = np.arange(len(algorithms)) + (s - (len(docs) - 1) / 2) * width
+                box = ax.boxplot(data, positions=pos, widths=width * 0.9, patch_artist=True)
+                color = f"C{s}"
+                for patch in box["boxes"]:
+                    patch.set_facecolor(color)
+                    patch.set_alpha(0.5)
+                ax.plot([], [], color=color, linewidth=6, alpha=0.5,
+                        label=f"{suite} ({len(doc['scenarios'])} scenarios)")
+            ax.set_xticks(np.arange(len(algorithms)), algorithms, rotation=40, ha="right")
+            ax.set_yscale("log")
+            ax.axhline(1.0, color="black", linestyle=":", linewidth=1)
+            ax.set_title(f"steps to {label} / lower bound (mean of the runs)")
+            ax.grid(alpha=0.3, axis="y")
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
