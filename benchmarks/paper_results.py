@@ -26,7 +26,7 @@ from typing import Any
 
 from swarmctl.benchout import markdown_tables
 from swarmctl.benchtargets import METRICS as TARGET_METRICS
-from swarmctl.benchtargets import targets_table
+from swarmctl.benchtargets import suite_means, targets_table
 
 OURS = "gwo-iql"
 COORDINATED = "coordinated"
@@ -194,6 +194,18 @@ def tunnel_table(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+def ranking(docs: dict[str, dict[str, Any]]) -> list[str]:
+    """Suite means of every planner per suite and metric, best first."""
+    lines = ["| suite | metric | planners by suite mean of steps (best first) |", "|---|---|---|"]
+    for name, doc in docs.items():
+        for metric in TARGET_METRICS:
+            means = suite_means(doc, metric)
+            order = sorted(means, key=means.get)
+            text = ", ".join(f"{a} {means[a]:.0f}" for a in order)
+            lines.append(f"| {name} | {metric.replace('_', ' ')} | {text} |")
+    return lines
+
+
 def bound_tightness(doc: dict[str, Any]) -> list[str]:
     """Per metric: the range over scenarios of (best planner's mean ÷ lower bound)."""
     lines = []
@@ -283,6 +295,7 @@ def render(
             parts += targets_table(tunnels, COORDINATED, TUNNEL_BOUNDS)
         parts += ["", WHY]
     figure_docs = {"paper": doc} | ({"tunnels": tunnels} if tunnels else {})
+    parts += ["## Which planner measures best", ""] + ranking(figure_docs) + [""]
     parts += [
         "## Steps per planner over all scenarios",
         "",

@@ -1,7 +1,7 @@
 """``swarmctl bench``: run the planners headless on missions and print the paper's tables.
 
 ``swarmctl bench --suite paper --runs 20 --seed 0`` reproduces Tables 1-2 on the bundled paper
-analogues; ``swarmctl bench MISSION.yaml ...`` does the same on any missions. Outputs: Markdown
+analogues, ``--suite tunnels`` runs the 36 generated tunnel layouts; ``swarmctl bench MISSION.yaml ...`` does the same on any missions. Outputs: Markdown
 tables on stdout, ``--json`` summary, ``--csv`` one row per run, ``--figures`` coverage PNGs.
 The document format is in ``docs/bench.md``.
 """
@@ -24,7 +24,7 @@ from swarmctl.planning.registry import ALGORITHMS
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("missions", nargs="*", type=Path, metavar="MISSION.yaml")
-    parser.add_argument("--suite", help="a bundled mission suite instead of files (paper)")
+    parser.add_argument("--suite", help="a bundled mission suite instead of files (paper, tunnels)")
     parser.add_argument("--runs", type=int, default=20, help="runs per mission and algorithm")
     parser.add_argument("--seed", type=int, default=0, help="seed of run 0; run r uses seed+r")
     parser.add_argument(
@@ -55,7 +55,7 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
     if args.suite and args.missions:
         raise UserError("give either --suite or mission files, not both")
     if not args.suite and not args.missions:
-        raise UserError("no missions: give MISSION.yaml files or --suite paper")
+        raise UserError("no missions: give MISSION.yaml files or --suite paper|tunnels")
     for flag, value in (
         ("--runs", args.runs),
         ("--jobs", args.jobs),

@@ -270,7 +270,7 @@ def suite_dir() -> Path:
 
 
 def suite_missions(name: str) -> list[Path]:
-    """The mission files of a bundled suite (``paper``), sorted by name."""
+    """The mission files of a bundled suite (``paper``, ``tunnels``), sorted by name."""
     root = suite_dir()
     files = sorted((root / name).glob("*.yaml")) if (root / name).is_dir() else []
     if not files:

@@ -10,8 +10,8 @@ For a planner ``ours`` and a step metric (all victims, whole map):
 * ``bound``: the suite mean of ``mean of ours / the scenario's lower bound``; the targets are
   1.5 (victims) and 2 (whole map) on the tunnel suite.
 
-Scenarios where ``ours`` or every other planner has no mean (no run reached the metric) are left
-out of that metric and counted in ``skipped``.
+Scenarios where some planner has no mean (no run reached the metric) are left out of that
+metric and counted in ``skipped``.
 """
 
 from __future__ import annotations
@@ -38,22 +38,32 @@ def _mean(doc_result: dict[str, Any], metric: str) -> float | None:
     return doc_result[metric]["mean"]
 
 
+def _usable(doc: dict[str, Any], metric: str) -> tuple[list[dict[str, Any]], int]:
+    """Scenarios where every planner has a mean for ``metric``, and how many were left out."""
+    used = [
+        sc for sc in doc["scenarios"]
+        if all(_mean(sc["results"][a], metric) is not None for a in doc["algorithms"])
+    ]
+    return used, len(doc["scenarios"]) - len(used)
+
+
+def suite_means(doc: dict[str, Any], metric: str) -> dict[str, float]:
+    """Per planner: the mean over scenarios of its per-scenario mean of ``metric`` (over the
+    scenarios where every planner has a mean)."""
+    used, _ = _usable(doc, metric)
+    if not used:
+        return {}
+    return {
+        a: sum(_mean(sc["results"][a], metric) for sc in used) / len(used)
+        for a in doc["algorithms"]
+    }
+
+
 def metric_targets(doc: dict[str, Any], ours: str, metric: str) -> MetricTargets:
     """The figures above for ``metric`` (a key of a result, e.g. ``steps_to_all_victims``)."""
     others = [a for a in doc["algorithms"] if a != ours]
-    used, skipped = [], 0
-    for sc in doc["scenarios"]:
-        res = sc["results"]
-        mine = _mean(res[ours], metric)
-        theirs = [m for a in others if (m := _mean(res[a], metric)) is not None]
-        if mine is None or not theirs or any(_mean(res[a], metric) is None for a in others):
-            skipped += 1
-            continue
-        used.append(sc)
-    suite = {
-        a: sum(_mean(sc["results"][a], metric) for sc in used) / len(used)
-        for a in doc["algorithms"]
-    } if used else {}
+    used, skipped = _usable(doc, metric)
+    suite = suite_means(doc, metric)
     best_other = min(others, key=lambda a: suite[a]) if used else ""
     per = {}
     ratios = []

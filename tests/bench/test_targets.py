@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import pytest
 
-from swarmctl.benchtargets import metric_targets, targets_table
+from swarmctl.benchtargets import metric_targets, suite_means, targets_table
 
 
 def _doc(means: dict[str, list[float | None]], bounds: list[int]) -> dict:
@@ -40,7 +40,7 @@ def test_gain_worst_and_bound_ratio_by_hand():
 
 
 def test_unreached_scenarios_are_left_out_and_counted():
-    doc = _doc({"ours": [50.0, None], "a": [100.0, 10.0]}, bounds=[25, 5])
+    doc = _doc({"ours": [50.0, 20.0], "a": [100.0, None]}, bounds=[25, 5])
     t = metric_targets(doc, "ours", "steps_to_full_map")
     assert t.skipped == 1 and t.gain == pytest.approx(0.5) and t.worst == pytest.approx(0.5)
 
@@ -52,3 +52,8 @@ def test_table_says_met_or_by_how_much_it_is_missed():
     assert "0.80 on s0 (met)" in lines[2]
     assert "1.60 (<= 1.5: missed by 0.10)" in lines[2]
     assert "1.60 (<= 2.0: met)" in lines[3]
+
+
+def test_suite_means_are_means_of_the_scenario_means():
+    doc = _doc({"ours": [80.0, 120.0], "a": [100.0, 100.0]}, bounds=[40, 100])
+    assert suite_means(doc, "steps_to_full_map") == {"ours": 100.0, "a": 100.0}
