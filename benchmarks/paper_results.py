@@ -234,11 +234,14 @@ WHY = """Why the targets are missed (what the runs show, read from the tables ab
   find the victim early on these three maps, `coordinated` orders its clusters differently and
   takes branches that lead away from the victims. With one UAV there is nothing to coordinate,
   so the assignment cannot help there.
-- On the tunnel suite and the road maps the joint assignment spreads the fleet, but the best
-  of eight other planners per scenario is a strong reference: with twenty runs the stochastic
-  ones (random, gwo, iql, gwo-iql) reach a good mean on some layouts, and the deterministic
-  frontier planners each win the layouts whose geometry suits their rule. `coordinated` is near
-  the best on most layouts, not 15 % ahead of it.
+- On the tunnel suite and the road maps the joint assignment spreads the fleet, and
+  `coordinated` has the smallest suite mean for all victims on the tunnels and for the whole
+  map on the paper suite (next section), but by a few per cent, not 15 %: its targets are
+  still chosen one cluster at a time (no ordered tour per UAV, `docs/algorithms.md`), so a UAV
+  sent to a near cluster still leaves others behind for a long way back. The best of eight
+  other planners per scenario is a strong reference besides: the stochastic ones (random,
+  gwo, iql, gwo-iql) reach a good mean on some layouts, and each deterministic frontier planner
+  wins the layouts whose geometry suits its rule, which gives the worst-scenario column.
 - Bounds: the relaxation lets UAVs pass through each other and know the map, and the whole-map
   bound cannot see the re-crossing of street grids and wide tunnels (only one-cell corridors
   are bridges), so part of every ratio is the bounds' slack; the brute-force tests show how
