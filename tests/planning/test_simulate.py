@@ -10,7 +10,11 @@ from swarmctl.planning.registry import ALGORITHMS
 from swarmctl.simulate import run_mission
 
 ROOT = Path(__file__).resolve().parents[2] / "missions"
-MISSIONS = sorted(ROOT.glob("*.yaml")) + sorted((ROOT / "paper").glob("*.yaml"))
+MISSIONS = (
+    sorted(ROOT.glob("*.yaml"))
+    + sorted((ROOT / "paper").glob("*.yaml"))
+    + sorted((ROOT / "tunnels").glob("*.yaml"))
+)
 
 
 def test_run_mission_reports_consistent_metrics():
