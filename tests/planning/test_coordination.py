@@ -78,3 +78,25 @@ def test_gwo_iql_with_the_coordinated_guide_explores_every_cell(rooms):
     assert engine.explored_cells == int(rooms.reachable(list(starts.values())).sum())
     plain = drive(rooms, starts, "gwo-iql", 2)
     assert plain.trace != engine.trace
+
+
+def test_a_lost_uav_gives_its_cluster_back_and_a_rejoined_one_gets_a_target(rooms):
+    from swarmctl.planning.engine import EngineConfig, MissionEngine
+
+    starts = {"a": (1, 1), "b": (7, 1)}
+    config = EngineConfig(
+        shape=rooms.shape, agents=("a", "b"), starts=starts, sensor=SENSOR,
+        n_victims=len(rooms.victims), max_steps=500,
+    )
+    engine = MissionEngine(config, make_planner("coordinated"))
+    engine.start({a: rooms.observe(c, 0.0, SENSOR) for a, c in starts.items()})
+    moves = engine.decide()
+    engine.advance({a: rooms.observe(c, 0.0, SENSOR) for a, c in moves.items()})
+    engine.lose("b")
+    assert engine.target_of("b") is None
+    moves = engine.decide()
+    assert set(moves) == {"a"}
+    engine.advance({"a": rooms.observe(moves["a"], 0.0, SENSOR)})
+    engine.rejoin("b", rooms.observe((7, 2), 0.0, SENSOR))
+    engine.decide()
+    assert engine.target_of("b") is not None and engine.target_of("b") != engine.target_of("a")
