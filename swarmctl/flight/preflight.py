@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 
 from swarmctl.fleet.commands import CommandError
+from swarmctl.fleet.vehicle import VehicleTimeoutError
 from swarmctl.flight.uav import MissionAborted, Uav
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
@@ -110,6 +111,8 @@ class Preflight:
             u.target = u.start
             v.set_target(u.start, alt)
             await v.start_offboard()
+        except VehicleTimeoutError as exc:  # its message names the system
+            raise MissionAborted(f"{u.id}: {exc}") from exc
         except (CommandError, TimeoutError) as exc:
             raise MissionAborted(f"{u.id} (system {v.sysid}): {exc}") from exc
         self._emit("takeoff", uav=u.id, cell=list(u.start))

@@ -8,11 +8,14 @@ import io
 import json
 
 import numpy as np
+import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl_mock.ports import free_udp_port_block
 from swarmctl.flight import FlyOptions, MissionLoop, fly
 from swarmctl.records import read_events, read_tlog
 from tests.fly.conftest import MISSIONS
+from tests.fly.test_fly_external import QUICK_FLEET, _fly_ok, _mock, _stop
 
 STALL_S = 2.0
 
@@ -57,3 +60,27 @@ async def test_a_stalled_loop_stops_the_stream_and_the_autopilot_holds(tmp_path,
     for times in sent.values():
         gap = float(np.max(np.diff(times)))
         assert 1.0 < gap < STALL_S + 1.0, gap
+
+
+@pytest.mark.slow
+def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_copy, tmp_path):
+    """PX4 and ArduPilot beat at 1 Hz of real time; a mock at speedup 10 beating at 0.1 Hz
+    simulated does the same to the wall clock. Mode changes then take up to a second to show,
+    and the setpoint stream must stay fed through them (takeoff to OFFBOARD, LAND)."""
+    base = free_udp_port_block(2)
+    plain = quickstart_copy(name="plain")
+    mission = quickstart_copy(
+        QUICK_FLEET.format(
+            a=f"connect: 'udpin:127.0.0.1:{base}'", b=f"connect: 'udpin:127.0.0.1:{base + 1}'"
+        ),
+        name="ext",
+    )
+    proc = _mock(plain, "--count", "2", "--base-port", str(base), "--heartbeat-hz", "0.1")
+    try:
+        report = _fly_ok(mission, tmp_path)
+    finally:
+        _stop(proc)
+    (flight,) = list((tmp_path / "logs").iterdir())
+    failsafes = [e for e in read_events(flight / "events.jsonl").events if e["type"] == "failsafe"]
+    assert failsafes == []
+    assert [u["touchdown"] for u in report["uavs"]] == ["landed and disarmed"] * 2
