@@ -189,8 +189,11 @@ def tunnel_table(doc: dict[str, Any]) -> list[str]:
         lb = sc["lower_bound"]
         bound = f"{lb['steps_to_all_victims']} / {lb['steps_to_full_map']}"
         cells = [cell(sc["results"][a]) for a in algs]
-        lines.append(f"| {sc['name']} | {sc['agents']} | {sc['victims']} | {bound} | "
-                     + " | ".join(cells) + " |")
+        lines.append(
+            f"| {sc['name']} | {sc['agents']} | {sc['victims']} | {bound} | "
+            + " | ".join(cells)
+            + " |"
+        )
     return lines
 
 
@@ -220,8 +223,8 @@ def bound_tightness(doc: dict[str, Any]) -> list[str]:
         if ratios:
             lo, hi = min(ratios), max(ratios)
             lines.append(
-                f"- {metric.replace('_', ' ')}: the best planner's mean is {lo[0]:.2f} ({lo[1]}) to "
-                f"{hi[0]:.2f} ({hi[1]}) times the lower bound."
+                f"- {metric.replace('_', ' ')}: the best planner's mean is "
+                f"{lo[0]:.2f} ({lo[1]}) to {hi[0]:.2f} ({hi[1]}) times the lower bound."
             )
     return lines
 

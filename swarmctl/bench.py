@@ -1,7 +1,8 @@
 """``swarmctl bench``: run the planners headless on missions and print the paper's tables.
 
 ``swarmctl bench --suite paper --runs 20 --seed 0`` reproduces Tables 1-2 on the bundled paper
-analogues, ``--suite tunnels`` runs the 36 generated tunnel layouts; ``swarmctl bench MISSION.yaml ...`` does the same on any missions. Outputs: Markdown
+analogues, ``--suite tunnels`` runs the 36 generated tunnel layouts; ``swarmctl bench
+MISSION.yaml ...`` does the same on any missions. Outputs: Markdown
 tables on stdout, ``--json`` summary, ``--csv`` one row per run, ``--figures`` coverage PNGs.
 The document format is in ``docs/bench.md``.
 """

@@ -85,8 +85,12 @@ def test_a_lost_uav_gives_its_cluster_back_and_a_rejoined_one_gets_a_target(room
 
     starts = {"a": (1, 1), "b": (7, 1)}
     config = EngineConfig(
-        shape=rooms.shape, agents=("a", "b"), starts=starts, sensor=SENSOR,
-        n_victims=len(rooms.victims), max_steps=500,
+        shape=rooms.shape,
+        agents=("a", "b"),
+        starts=starts,
+        sensor=SENSOR,
+        n_victims=len(rooms.victims),
+        max_steps=500,
     )
     engine = MissionEngine(config, make_planner("coordinated"))
     engine.start({a: rooms.observe(c, 0.0, SENSOR) for a, c in starts.items()})

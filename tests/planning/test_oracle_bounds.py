@@ -50,7 +50,9 @@ SMALL = [
 
 
 def _vis(blocked, cells):
-    return {c: frozenset(map(tuple, visible_free_cells(blocked, c, SENSOR).tolist())) for c in cells}
+    return {
+        c: frozenset(map(tuple, visible_free_cells(blocked, c, SENSOR).tolist())) for c in cells
+    }
 
 
 def _brute(blocked, starts, goal_done):

@@ -35,8 +35,12 @@ def test_tunnel_layouts_are_deterministic_walled_and_connected(kind):
 
 @pytest.mark.parametrize(
     ("cls", "bad"),
-    [(TwinBoreParams, dict(bore_cells=0)), (MineParams, dict(collapsed_fraction=1.0)),
-     (MetroParams, dict(stations=1)), (MetroParams, dict(rows=10.5))],
+    [
+        (TwinBoreParams, dict(bore_cells=0)),
+        (MineParams, dict(collapsed_fraction=1.0)),
+        (MetroParams, dict(stations=1)),
+        (MetroParams, dict(rows=10.5)),
+    ],
 )
 def test_tunnel_parameters_out_of_range_are_value_errors(cls, bad):
     with pytest.raises(ValueError):
