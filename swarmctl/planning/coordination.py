@@ -4,7 +4,8 @@ coordinated guide of ``gwo-iql``).
 Whenever some UAV needs a target (it saw its target, was refused or collided), the reachable
 frontier cells are grouped into clusters (square bins of ``cluster_cells`` cells, the size of
 about two sensor footprints, as TARE groups its exploration sub-spaces). Each live UAV's path
-distance to each cluster is read from one BFS tree per UAV. The cost of cluster ``k`` for UAV ``a`` is::
+distance to each cluster is read from one BFS tree per UAV. The cost of cluster ``k`` for UAV
+``a`` is::
 
     C[a, k] = steps(a, k) + w_pocket * cells(k) - hysteresis * [k holds a's current target]
 
