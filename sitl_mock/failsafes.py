@@ -39,7 +39,7 @@ def apply(v: Vehicle, t_s: float, dt: float) -> None:
                     v._log("failsafe", kind="guided_velocity_timeout")
     if not v.armed:
         if f.battery_refills_disarmed and v.battery_fraction < 1.0:
-            v.set_battery_fraction(v.battery_fraction + dt / v.env.battery_capacity_s)
+            v.set_battery_fraction(1.0)
         return
     drain = dt / v.env.battery_capacity_s
     v.battery_fraction = max(0.0, v.battery_fraction - drain)

@@ -82,7 +82,7 @@ class Flavour:
     streams: StreamPolicy  # telemetry per link: defaults and what requests do
     announces_home: bool  # ArduPilot: HOME_POSITION + GPS_GLOBAL_ORIGIN once, when the EKF has them
     battery_unknown_s: float  # SYS_STATUS battery_remaining is -1 until then (simulated s)
-    battery_refills_disarmed: bool  # PX4 SIH battery simulator recharges while disarmed
+    battery_refills_disarmed: bool  # PX4 SIH battery simulator is full again once disarmed
     landed_disarm_text: str  # STATUSTEXT of the auto-disarm after landing
     params: dict[str, float] = field(default_factory=dict)
     int_params: frozenset[str] = frozenset()
@@ -167,7 +167,8 @@ PX4 = Flavour(
     announces_home=False,  # HOME_POSITION / GPS_GLOBAL_ORIGIN are default streams instead
     battery_unknown_s=0.0,
     # src/modules/simulation/battery_simulator/BatterySimulator.cpp (Run): discharges while
-    # armed, recharges while disarmed
+    # armed; while disarmed the consumed charge is zeroed and the percentage set back to 1 at
+    # once (measured on PX4 SIH: 99-100 % right after "Disarmed by landing")
     battery_refills_disarmed=True,
     # measured on PX4 SITL SIH (issue 12); commander's auto-disarm after COM_DISARM_LAND
     landed_disarm_text="Disarmed by landing",

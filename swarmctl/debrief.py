@@ -313,7 +313,9 @@ def _tlog_timeline(
             out.append(TimelineEntry(t, "statustext", f"STATUSTEXT {sev}: {m.text}", uav))
         elif kind == "BATTERY_STATUS" and charge.get(p.sysid) != m.charge_state:
             charge[p.sysid] = m.charge_state
-            if m.charge_state in _CHARGE_STATES:
+            # -1 % is "not known yet" (ArduPilot before its battery monitor starts, whatever
+            # charge state it sends with it): no fault to report
+            if m.charge_state in _CHARGE_STATES and m.battery_remaining >= 0:
                 out.append(
                     TimelineEntry(
                         t,

@@ -124,3 +124,21 @@ def test_fly_sends_a_feed_forward_along_the_move(flight):
     speed_mps = load_mission(QUICKSTART).flight.speed_mps
     assert max(speeds) > 0.05 and max(speeds) <= speed_mps
     assert min(speeds) == 0.0  # at the centres (and during take-off) it is zero
+
+
+def test_the_battery_figure_is_the_lowest_in_flight_though_px4_refills_on_disarm(flight):
+    """PX4's simulated battery refills when disarmed (the mock models it, as PX4 SIH does);
+    the report keeps the lowest reading while in the air, not the last one."""
+    autopilot, _, path = flight
+    report = json.loads((path / "report.json").read_text())
+    log = mavutil.mavlink_connection(str(path / "flight.tlog"))
+    last: dict[int, int] = {}
+    for _ in range(2_000_000):
+        msg = log.recv_match(type="SYS_STATUS")
+        if msg is None:
+            break
+        last[msg.get_srcSystem()] = msg.battery_remaining
+    for u in report["uavs"]:
+        assert u["battery_percent"] is not None and u["battery_percent"] < 100
+        if autopilot == "px4":  # refilling once landed and disarmed: the last reading is higher
+            assert last[u["sysid"]] > u["battery_percent"]

@@ -217,3 +217,29 @@ def test_heartbeat_gap_shows_in_a_tlog_without_events(tmp_path, shared_flight):
     gaps = [e for e in d.timeline if e.kind == "heartbeat_gap"]
     assert [g.uav for g in gaps] == ["sys1"]
     assert gaps[0].text == "no heartbeat for 5.5 s"
+
+
+def test_an_unknown_battery_is_no_fault_in_the_timeline(tmp_path):
+    """ArduPilot SITL reports -1 % until its battery monitor starts, with whatever charge state;
+    that is "unknown", not "unhealthy". A real low state is still reported."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    from swarmctl.records import TlogWriter
+
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    volts = [65535] * 10
+
+    def battery(remaining: int, state: int) -> bytes:
+        msg = mav.battery_status_encode(
+            0, 0, 0, 0, volts, -1, -1, -1, remaining, time_remaining=0, charge_state=state
+        )
+        return msg.pack(mav)
+
+    beat = mav.heartbeat_encode(2, 3, 0, 0, 3).pack(mav)
+    with TlogWriter(tmp_path / "battery.tlog") as w:
+        w.write(beat, 100.0)
+        w.write(battery(-1, mavlink.MAV_BATTERY_CHARGE_STATE_UNHEALTHY), 100.5)
+        w.write(battery(40, mavlink.MAV_BATTERY_CHARGE_STATE_LOW), 101.0)
+    d = debrief.build_debrief(flightlog.load_flight(tmp_path / "battery.tlog"))
+    states = [e.text for e in d.timeline if e.kind == "battery_state"]
+    assert states == ["battery low (40 %, vehicle)"]

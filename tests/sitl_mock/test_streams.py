@@ -229,7 +229,7 @@ async def test_px4_battery_refills_when_disarmed_ardupilot_reports_unknown_at_bo
     async with fleet("px4", speedup=20.0) as px4, fleet("ardupilot", speedup=2.0) as ap:
         v = px4.vehicles[0]
         v.set_battery_fraction(0.5)
-        await until(lambda: v.battery_fraction > 0.51, 3, "PX4 battery recharging disarmed")
+        await until(lambda: v.battery_fraction == 1.0, 3, "PX4 battery full again disarmed")
         gcs = Pymav(ap.endpoints[0])
         try:
             await gcs.heartbeat()
