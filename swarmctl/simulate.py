@@ -18,6 +18,8 @@ from swarmctl.grid import Cell, move_allowed
 from swarmctl.mission import Mission
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
+from swarmctl.sensor import Observation, SensorModel
+from swarmctl.world.truth import World
 
 
 @dataclass
@@ -45,6 +47,47 @@ class RunResult:
     trace: list[tuple[int, str, Cell, Cell]] | None = None
 
 
+def engine_config(mission: Mission, stop_when: str = "explored") -> EngineConfig:
+    """The engine's view of ``mission``: what bench, the environments and training share."""
+    world = mission.world
+    return EngineConfig(
+        shape=world.shape,
+        agents=tuple(mission.starts),
+        starts=mission.starts,
+        sensor=mission.sensor,
+        n_victims=len(world.victims),
+        max_steps=mission.limits.max_steps,
+        stop_when=stop_when,
+        battery_steps=mission.battery_steps,
+    )
+
+
+def fail_in_hazards(engine: MissionEngine, world: World, t_s: float) -> None:
+    """Every live UAV whose cell a hazard blocks at ``t_s`` fails (before the next decision)."""
+    blocked = world.blocked_at(t_s)
+    for a in engine.live:
+        if blocked[engine.positions[a]]:
+            engine.fail(a, "hazard")
+
+
+def execute_moves(
+    engine: MissionEngine,
+    world: World,
+    sensor: SensorModel,
+    moves: Mapping[str, Cell],
+    t_s: float,
+) -> dict[str, Observation]:
+    """Execute the decided moves on the truth at ``t_s`` and perceive where each UAV is: a move
+    into a cell blocked at ``t_s`` is not executed (the UAV stays, a wall collision)."""
+    blocked = world.blocked_at(t_s)
+    observations = {}
+    for a, target in moves.items():
+        here = engine.positions[a]
+        cell = target if move_allowed(blocked, here, target) else here
+        observations[a] = world.observe(cell, t_s, sensor)
+    return observations
+
+
 def run_mission(
     mission: Mission,
     algorithm: str | None = None,
@@ -68,17 +111,7 @@ def run_mission(
     planner = make_planner(spec.algorithm, spec.params, spec.seed)
     if spec.qtable_in is not None:
         planner.load(spec.qtable_in)
-    config = EngineConfig(
-        shape=world.shape,
-        agents=agents,
-        starts=starts,
-        sensor=sensor,
-        n_victims=len(world.victims),
-        max_steps=mission.limits.max_steps,
-        stop_when=stop_when,
-        battery_steps=mission.battery_steps,
-    )
-    engine = MissionEngine(config, planner)
+    engine = MissionEngine(engine_config(mission, stop_when), planner)
     dt = mission.step_duration_s
     clock = time.process_time
     spent = 0.0
@@ -91,21 +124,14 @@ def run_mission(
     decisions = 0
     while not engine.done:
         t_s = engine.step * dt
-        blocked = world.blocked_at(t_s)
-        for a in engine.live:
-            if blocked[engine.positions[a]]:
-                engine.fail(a, "hazard")
+        fail_in_hazards(engine, world, t_s)
         if engine.done:
             break
         t0 = clock()
         moves = engine.decide()
         spent += clock() - t0
         decisions += len(moves)
-        observations = {}
-        for a, target in moves.items():
-            here = engine.positions[a]
-            cell = target if move_allowed(blocked, here, target) else here
-            observations[a] = world.observe(cell, t_s, sensor)
+        observations = execute_moves(engine, world, sensor, moves, t_s)
         t0 = clock()
         engine.advance(observations)
         spent += clock() - t0
