@@ -1,0 +1,265 @@
+"""The environments' simulation: the bench's MissionEngine on the world's truth, stepped by
+actions that come from outside (a learner, a random agent, a wrapped planner).
+
+Nothing here re-implements the mission: the engine makes the actions admissible and reserved
+and scores them with Eq. 20, and ``swarmctl.simulate`` executes them on the truth exactly as
+``swarmctl bench`` does (hazard failures before each decision, moves into a cell blocked at
+that time not executed). The only new piece is :class:`ActionPlanner`, a planner whose
+proposals are the actions handed to :meth:`RescueSim.step` and which collects the rewards the
+engine gives it. This module needs neither PettingZoo nor Gymnasium.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from swarmctl.grid import ACTIONS, N_ACTIONS, Cell
+from swarmctl.mission import Mission, load_mission
+from swarmctl.planning.belief import BLOCKED, FREE
+from swarmctl.planning.engine import MissionEngine
+from swarmctl.planning.planner import Planner
+from swarmctl.planning.view import PlannerView
+from swarmctl.simulate import engine_config, execute_moves, fail_in_hazards
+
+#: ``done_reason`` values of the engine that end the episode as a termination; any other
+#: (``max_steps``) is a truncation.
+TERMINAL_REASONS = ("victims", "explored", "fleet_lost")
+DEFAULT_PATCH_RADIUS = 2
+
+
+def default_mission_path() -> Path:
+    """The bundled quickstart mission: a small twin-bore tunnel, two UAVs, two victims."""
+    from swarmctl.benchrun import suite_dir
+
+    return suite_dir() / "quickstart.yaml"
+
+
+class ActionPlanner(Planner):
+    """A planner that proposes the actions it was given and keeps the rewards it is handed.
+
+    ``follower`` (a real planner) is told everything a planner driven by the engine is told
+    (reset, learn, remove), so it can act in the environment exactly as it acts in bench.
+    """
+
+    name = "external"
+
+    def __init__(self) -> None:
+        self.actions: Mapping[str, int] = {}
+        self.rewards: dict[str, float] = {}
+        self.follower: Planner | None = None
+
+    def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
+        self.rewards = {}
+        if self.follower is not None:
+            self.follower.reset(shape, agents, n_victims)
+
+    def propose(self, view: PlannerView) -> dict[str, int]:
+        return dict(self.actions)
+
+    def learn(
+        self, view: PlannerView, rewards: Mapping[str, float], terminal: frozenset[str]
+    ) -> None:
+        for agent, r in rewards.items():
+            self.rewards[agent] = self.rewards.get(agent, 0.0) + r
+        if self.follower is not None:
+            self.follower.learn(view, rewards, terminal)
+
+    def remove(self, agent: str) -> None:
+        if self.follower is not None:
+            self.follower.remove(agent)
+
+    def target_of(self, agent: str) -> Cell | None:
+        return None if self.follower is None else self.follower.target_of(agent)
+
+    def route_of(self, agent: str) -> tuple[int, list[int]] | None:
+        return None if self.follower is None else self.follower.route_of(agent)
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one joint step did to the agents that were live before it.
+
+    ``rewards`` sums what the engine handed out in the step: the Eq. 20 value of the move and,
+    for a UAV a hazard then covers, the ``-r_d`` of its failure. ``left`` maps the agents that
+    failed in the step to the reason (``battery depleted``, ``hazard``).
+    """
+
+    rewards: dict[str, float]
+    left: dict[str, str]
+    done: bool
+    truncated: bool
+
+
+def _mask_tables() -> tuple[np.ndarray, ...]:
+    """Per action, the 3x3-neighbourhood indices of its target and of the two side cells a
+    diagonal may not cut (both equal to the target for a straight move)."""
+    tr, tc, ar, ac, br, bc = ([] for _ in range(6))
+    for dr, dc in ACTIONS:
+        tr.append(1 + dr), tc.append(1 + dc)
+        ar.append(1 + dr), ac.append(1 if dc and dr else 1 + dc)
+        br.append(1 if dr and dc else 1 + dr), bc.append(1 + dc)
+    return tuple(np.array(x, dtype=np.intp) for x in (tr, tc, ar, ac, br, bc))
+
+
+_MASK_INDEX = _mask_tables()
+
+
+class RescueSim:
+    """One mission, resettable, stepped with one action per live UAV.
+
+    Args:
+        mission: a :class:`Mission` or the path of a mission file (default: the bundled
+            quickstart).
+        stop_when: the engine's end condition, ``explored`` (bench's default: every victim
+            found and nothing reachable left unknown) or ``victims``.
+        patch_radius: half-width of the local belief patch in each observation.
+    """
+
+    def __init__(
+        self,
+        mission: Mission | str | Path | None = None,
+        stop_when: str = "explored",
+        patch_radius: int = DEFAULT_PATCH_RADIUS,
+    ) -> None:
+        if patch_radius < 1:
+            raise ValueError(f"patch_radius must be at least 1, got {patch_radius}")
+        if mission is None:
+            mission = default_mission_path()
+        self.mission = mission if isinstance(mission, Mission) else load_mission(mission)
+        self.stop_when = stop_when
+        self.config = engine_config(self.mission, stop_when)
+        self.agents_all: tuple[str, ...] = self.config.agents
+        self.patch_radius = int(patch_radius)
+        self.planner = ActionPlanner()
+        self.engine: MissionEngine | None = None
+        rows, cols = self.config.shape
+        r = self.patch_radius
+        self._padded = np.full((rows + 2 * r, cols + 2 * r), BLOCKED, dtype=np.uint8)
+        span = np.arange(-r, r + 1)
+        self._patch_rows = span[:, None] + r
+        self._patch_cols = span[None, :] + r
+        self._index = {a: i for i, a in enumerate(self.agents_all)}
+        self._positions = np.zeros((len(self.agents_all), 2), dtype=np.int64)
+        self._live = np.zeros(len(self.agents_all), dtype=bool)
+
+    # ----------------------------------------------------------------- dynamics
+    @property
+    def n_victims(self) -> int:
+        return self.config.n_victims
+
+    @property
+    def live(self) -> tuple[str, ...]:
+        """Agents still in the mission (empty once it is over)."""
+        engine = self._require()
+        return () if engine.done else engine.live
+
+    def reset(self, follower: Planner | None = None) -> None:
+        """Start the mission again from its start cells; ``follower`` is a planner that is to
+        act in it (see :class:`ActionPlanner`)."""
+        self.planner = ActionPlanner()
+        self.planner.follower = follower
+        world, sensor = self.mission.world, self.mission.sensor
+        engine = MissionEngine(self.config, self.planner)
+        engine.start({a: world.observe(self.config.starts[a], 0.0, sensor) for a in engine.live})
+        fail_in_hazards(engine, world, 0.0)
+        self.engine = engine
+        self.planner.rewards = {}
+        self._sync()
+
+    def step(self, actions: Mapping[str, int]) -> StepOutcome:
+        """One joint step; agents without an action hold (action 0)."""
+        engine = self._require()
+        if engine.done:
+            return StepOutcome({}, {}, True, engine.done_reason not in TERMINAL_REASONS)
+        before = engine.live
+        self.planner.actions = actions
+        self.planner.rewards = {}
+        world, sensor = self.mission.world, self.mission.sensor
+        t_s = engine.step * self.mission.step_duration_s
+        moves = engine.decide()
+        engine.advance(execute_moves(engine, world, sensor, moves, t_s))
+        if not engine.done:
+            fail_in_hazards(engine, world, engine.step * self.mission.step_duration_s)
+        rewards = {a: self.planner.rewards.get(a, 0.0) for a in before}
+        left = {a: engine.failed[a] for a in before if a in engine.failed}
+        self._sync()
+        done = engine.done
+        return StepOutcome(rewards, left, done, done and engine.done_reason not in TERMINAL_REASONS)
+
+    def _require(self) -> MissionEngine:
+        if self.engine is None:
+            raise RuntimeError("reset() the environment first")
+        return self.engine
+
+    def _sync(self) -> None:
+        engine = self._require()
+        for a, (r, c) in engine.positions.items():
+            self._positions[self._index[a]] = (r, c)
+        self._live[:] = False
+        for a in engine.live:
+            self._live[self._index[a]] = True
+        r = self.patch_radius
+        rows, cols = self.config.shape
+        self._padded[r : r + rows, r : r + cols] = engine.belief.state
+
+    # ----------------------------------------------------------------- observations
+    def patches(self) -> np.ndarray:
+        """``(agents, 2r+1, 2r+1)`` belief around every agent (row 0 = south), outside the map
+        ``BLOCKED``: 0 unknown, 1 free, 2 blocked (``planning.frontier``)."""
+        p = self._positions
+        return self._padded[
+            p[:, 0, None, None] + self._patch_rows, p[:, 1, None, None] + self._patch_cols
+        ]
+
+    def positions(self) -> np.ndarray:
+        """``(agents, 2)`` cells of every possible agent (its last cell once it left)."""
+        return self._positions.copy()
+
+    def live_mask(self) -> np.ndarray:
+        return self._live.copy()
+
+    def found_victims(self) -> int:
+        return len(self._require().found_victims)
+
+    def action_masks(self, patches: np.ndarray | None = None) -> np.ndarray:
+        """``(agents, 9)`` int8: 1 where the action is admissible on the belief (known free, no
+        cut corner) and its cell is not held by another live agent: the learner's admissible
+        set. Stay is always 1; agents no longer live get only stay."""
+        if patches is None:
+            patches = self.patches()
+        r = self.patch_radius
+        free = patches[:, r - 1 : r + 2, r - 1 : r + 2] == FREE
+        tr, tc, ar, ac, br, bc = _MASK_INDEX
+        mask = free[:, tr, tc] & free[:, ar, ac] & free[:, br, bc]
+        p, live = self._positions, self._live
+        rel = p[None, :, :] - p[:, None, :]  # rel[i, j] = position of j relative to i
+        near = (np.abs(rel).max(axis=2) <= 1) & live[None, :]
+        np.fill_diagonal(near, False)
+        i, j = np.nonzero(near)
+        if i.size:
+            occupied = np.zeros((len(p), 3, 3), dtype=bool)
+            occupied[i, 1 + rel[i, j, 0], 1 + rel[i, j, 1]] = True
+            mask &= ~occupied[:, tr, tc]
+        mask[:, 0] = True
+        mask[~live, 1:] = False
+        return mask.astype(np.int8)
+
+
+def check_actions(actions: Mapping[str, object], live: tuple[str, ...]) -> dict[str, int]:
+    """Actions as ints in ``0..8`` for live agents; anything else is a ValueError naming it."""
+    out: dict[str, int] = {}
+    for agent, action in actions.items():
+        if agent not in live:
+            continue
+        try:
+            value = int(action)  # type: ignore[call-overload]
+        except (TypeError, ValueError):
+            raise ValueError(f"action of {agent}: expected an integer, got {action!r}") from None
+        if not 0 <= value < N_ACTIONS or value != action:
+            raise ValueError(f"action of {agent}: must be an integer in 0..8, got {action!r}")
+        out[agent] = value
+    return out
