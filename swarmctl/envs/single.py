@@ -96,3 +96,8 @@ class TunnelRescueEnv(gym.Env):
         if self.render_mode == "ansi":
             return render.ansi(self.sim)
         return None
+
+
+ENV_ID = "swarmctl/TunnelRescue-v0"
+if ENV_ID not in gym.registry:
+    gym.register(ENV_ID, entry_point="swarmctl.envs.single:TunnelRescueEnv")
