@@ -94,18 +94,12 @@ class StepOutcome:
     truncated: bool
 
 
-def _mask_tables() -> tuple[np.ndarray, ...]:
-    """Per action, the 3x3-neighbourhood indices of its target and of the two side cells a
-    diagonal may not cut (both equal to the target for a straight move)."""
-    tr, tc, ar, ac, br, bc = ([] for _ in range(6))
-    for dr, dc in ACTIONS:
-        tr.append(1 + dr), tc.append(1 + dc)
-        ar.append(1 + dr), ac.append(1 if dc and dr else 1 + dc)
-        br.append(1 if dr and dc else 1 + dr), bc.append(1 + dc)
-    return tuple(np.array(x, dtype=np.intp) for x in (tr, tc, ar, ac, br, bc))
-
-
-_MASK_INDEX = _mask_tables()
+#: action -> (d_row, d_col) of its target and of the two side cells a diagonal may not cut
+#: (both the target again for a straight move)
+_MASK_CELLS = tuple(
+    ((dr, dc), (dr, 0 if dr and dc else dc), (0 if dr and dc else dr, dc)) for dr, dc in ACTIONS
+)
+_ACTION_OF = {delta: k for k, delta in enumerate(ACTIONS)}
 
 
 class RescueSim:
@@ -139,12 +133,18 @@ class RescueSim:
         rows, cols = self.config.shape
         r = self.patch_radius
         self._padded = np.full((rows + 2 * r, cols + 2 * r), BLOCKED, dtype=np.uint8)
+        width = cols + 2 * r
+        self._flat_padded = self._padded.reshape(-1)
         span = np.arange(-r, r + 1)
-        self._patch_rows = span[:, None] + r
-        self._patch_cols = span[None, :] + r
+        self._patch_offsets = span[:, None] * width + span[None, :]
+        self._mask_offsets = np.array(
+            [[dr * width + dc for dr, dc in cells] for cells in _MASK_CELLS], dtype=np.intp
+        ).T  # (3, 9)
         self._index = {a: i for i, a in enumerate(self.agents_all)}
         self._positions = np.zeros((len(self.agents_all), 2), dtype=np.int64)
+        self._flat = np.zeros(len(self.agents_all), dtype=np.intp)  # cell in the padded map
         self._live = np.zeros(len(self.agents_all), dtype=bool)
+        self._padded_version = -1
 
     # ----------------------------------------------------------------- dynamics
     @property
@@ -168,6 +168,7 @@ class RescueSim:
         fail_in_hazards(engine, world, 0.0)
         self.engine = engine
         self.planner.rewards = {}
+        self._padded_version = -1
         self._sync()
 
     def step(self, actions: Mapping[str, int]) -> StepOutcome:
@@ -199,21 +200,24 @@ class RescueSim:
         engine = self._require()
         for a, (r, c) in engine.positions.items():
             self._positions[self._index[a]] = (r, c)
+        r = self.patch_radius
+        self._flat[:] = (self._positions[:, 0] + r) * self._padded.shape[1] + (
+            self._positions[:, 1] + r
+        )
         self._live[:] = False
         for a in engine.live:
             self._live[self._index[a]] = True
-        r = self.patch_radius
-        rows, cols = self.config.shape
-        self._padded[r : r + rows, r : r + cols] = engine.belief.state
+        if engine.belief.version != self._padded_version:
+            r = self.patch_radius
+            rows, cols = self.config.shape
+            self._padded[r : r + rows, r : r + cols] = engine.belief.state
+            self._padded_version = engine.belief.version
 
     # ----------------------------------------------------------------- observations
     def patches(self) -> np.ndarray:
         """``(agents, 2r+1, 2r+1)`` belief around every agent (row 0 = south), outside the map
         ``BLOCKED``: 0 unknown, 1 free, 2 blocked (``planning.frontier``)."""
-        p = self._positions
-        return self._padded[
-            p[:, 0, None, None] + self._patch_rows, p[:, 1, None, None] + self._patch_cols
-        ]
+        return self._flat_padded[self._flat[:, None, None] + self._patch_offsets]
 
     def positions(self) -> np.ndarray:
         """``(agents, 2)`` cells of every possible agent (its last cell once it left)."""
@@ -225,27 +229,25 @@ class RescueSim:
     def found_victims(self) -> int:
         return len(self._require().found_victims)
 
-    def action_masks(self, patches: np.ndarray | None = None) -> np.ndarray:
+    def action_masks(self) -> np.ndarray:
         """``(agents, 9)`` int8: 1 where the action is admissible on the belief (known free, no
         cut corner) and its cell is not held by another live agent: the learner's admissible
         set. Stay is always 1; agents no longer live get only stay."""
-        if patches is None:
-            patches = self.patches()
-        r = self.patch_radius
-        free = patches[:, r - 1 : r + 2, r - 1 : r + 2] == FREE
-        tr, tc, ar, ac, br, bc = _MASK_INDEX
-        mask = free[:, tr, tc] & free[:, ar, ac] & free[:, br, bc]
-        p, live = self._positions, self._live
-        rel = p[None, :, :] - p[:, None, :]  # rel[i, j] = position of j relative to i
-        near = (np.abs(rel).max(axis=2) <= 1) & live[None, :]
-        np.fill_diagonal(near, False)
-        i, j = np.nonzero(near)
-        if i.size:
-            occupied = np.zeros((len(p), 3, 3), dtype=bool)
-            occupied[i, 1 + rel[i, j, 0], 1 + rel[i, j, 1]] = True
-            mask &= ~occupied[:, tr, tc]
+        free = self._flat_padded[self._flat[:, None, None] + self._mask_offsets] == FREE
+        mask = free.all(axis=1)
+        engine = self._require()
+        live = engine.live
+        index = self._index
+        for a in live:
+            ra, ca = engine.positions[a]
+            for b in live:
+                if b != a:
+                    rb, cb = engine.positions[b]
+                    k = _ACTION_OF.get((rb - ra, cb - ca))
+                    if k is not None:
+                        mask[index[a], k] = False
         mask[:, 0] = True
-        mask[~live, 1:] = False
+        mask[~self._live, 1:] = False
         return mask.astype(np.int8)
 
 

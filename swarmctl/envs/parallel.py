@@ -58,10 +58,10 @@ class TunnelRescueParallelEnv(ParallelEnv):
         self.sim = sim
         self.possible_agents = list(sim.agents_all)
         self.agents: list[str] = []
-        self._others = {
-            a: np.array([j for j in range(len(sim.agents_all)) if j != i], dtype=np.intp)
-            for i, a in enumerate(sim.agents_all)
-        }
+        n = len(sim.agents_all)
+        self._others_index = np.array(
+            [[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp
+        ).reshape(n, n - 1)
         # the API wants the same space object per agent, for seeding
         self._observation_spaces = {a: self._observation_space() for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(9) for a in self.possible_agents}
@@ -128,25 +128,19 @@ class TunnelRescueParallelEnv(ParallelEnv):
     def _observe(self, agents: list[str]) -> tuple[dict, dict]:
         sim = self.sim
         patches = sim.patches()
-        masks = sim.action_masks(patches)
-        pos = sim._positions
-        live = sim._live.astype(np.int64)
+        masks = sim.action_masks()
+        pos = sim.positions()
+        live = sim._live[self._others_index]  # (n, n-1): is each other UAV still in
+        others = np.empty(self._others_index.shape + (3,), dtype=np.int64)
+        others[..., 0] = live
+        others[..., 1:] = (pos[self._others_index] - pos[:, None, :]) * live[..., None]
         victims = np.array([sim.found_victims(), sim.n_victims], dtype=np.int64)
         obs: dict[str, dict[str, np.ndarray]] = {}
         infos: dict[str, dict[str, Any]] = {}
         index = sim._index
         for a in agents:
             i = index[a]
-            others = self._others[a]
-            rel = np.empty((len(others), 3), dtype=np.int64)
-            rel[:, 0] = live[others]
-            rel[:, 1:] = (pos[others] - pos[i]) * live[others, None]
-            obs[a] = {
-                "cell": pos[i].copy(),
-                "victims": victims.copy(),
-                "others": rel,
-                "patch": patches[i],
-            }
+            obs[a] = {"cell": pos[i], "victims": victims, "others": others[i], "patch": patches[i]}
             infos[a] = {"action_mask": masks[i]}
         return obs, infos
 

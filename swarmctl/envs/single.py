@@ -88,7 +88,7 @@ class TunnelRescueEnv(gym.Env):
             "victims": np.array([sim.found_victims(), sim.n_victims], dtype=np.int64),
             "patches": patches,
         }
-        return obs, {"action_mask": sim.action_masks(patches)}
+        return obs, {"action_mask": sim.action_masks()}
 
     def render(self) -> np.ndarray | str | None:
         if self.render_mode == "rgb_array":

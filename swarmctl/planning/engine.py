@@ -102,6 +102,7 @@ class MissionEngine:
         self._refused: frozenset[str] = frozenset()
         self._collided: frozenset[str] = frozenset()
         self._started = False
+        self._reachable_key: tuple[int, int, tuple[str, ...]] | None = None
 
     # ----------------------------------------------------------------- views
     @property
@@ -273,15 +274,29 @@ class MissionEngine:
         return found
 
     def has_reachable_frontier(self) -> bool:
-        """Some live agent can still reach a non-blacklisted frontier."""
+        """Some live agent can still reach a non-blacklisted frontier.
+
+        A True answer holds while the belief, the blacklist (which only grows) and the live
+        agents stay the same: agents only move between known-free neighbours, and such a move
+        can be undone, so the cells they can reach do not change. Remembering it spares the
+        search in the steps that see nothing new (the environments' random agents, mostly).
+        """
         belief = self.belief
+        key = (belief.version, len(belief.blacklist), self.live)
+        if key == self._reachable_key:
+            return True
         if not belief.frontier.cells - belief.blacklist:
             return False
         if any(self._route_reaches_frontier(a) for a in self.live):
-            return True
-        starts = [belief.graph.index(self.positions[a]) for a in self.live]
-        found = belief.paths.search(starts, belief.frontier.cells, 1, excluded=belief.blacklist)
-        return bool(found.goals)
+            found = True
+        else:
+            starts = [belief.graph.index(self.positions[a]) for a in self.live]
+            search = belief.paths.search(
+                starts, belief.frontier.cells, 1, excluded=belief.blacklist
+            )
+            found = bool(search.goals)
+        self._reachable_key = key if found else None
+        return found
 
     def _route_reaches_frontier(self, agent: str) -> bool:
         """The planner's current route of ``agent`` is still admissible on the belief and ends
