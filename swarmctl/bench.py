@@ -19,6 +19,7 @@ from typing import IO
 
 from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
 from swarmctl.errors import UserError
+from swarmctl.executors import EXECUTORS, make_executor
 from swarmctl.planning.registry import ALGORITHMS
 
 
@@ -35,6 +36,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, metavar="F", help="write the summary document")
     parser.add_argument("--csv", type=Path, metavar="F", help="write one row per run")
     parser.add_argument("--figures", type=Path, metavar="DIR", help="write coverage PNGs")
+    add_executor_arguments(parser)
+    parser.add_argument(
+        "--qtables",
+        type=Path,
+        metavar="F.npz",
+        help="learners start from these Q-tables (a file, or a directory from swarmctl train)",
+    )
+
+
+def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--executor local|ray`` and ``--address`` (bench, sweep)."""
+    parser.add_argument(
+        "--executor", choices=EXECUTORS, default="local", help="where runs execute (default local)"
+    )
+    parser.add_argument(
+        "--address", metavar="auto|HOST:PORT", help="Ray cluster to join (--executor ray)"
+    )
 
 
 def _algorithms(text: str | None) -> tuple[str, ...]:
@@ -75,6 +93,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
             raise UserError(f"{flag}: directory of {path} does not exist")
     if args.figures is not None and args.figures.exists() and not args.figures.is_dir():
         raise UserError(f"--figures: {args.figures} is not a directory")
+    if args.qtables is not None and not args.qtables.exists():
+        raise UserError(f"--qtables: {args.qtables}: no such file or directory")
     return BenchConfig(
         missions=missions,
         algorithms=_algorithms(args.algorithms),
@@ -82,6 +102,7 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
         seed=args.seed,
         jobs=args.jobs,
         max_steps=args.max_steps,
+        qtables=args.qtables,
     )
 
 
@@ -94,14 +115,20 @@ def command_line(args: argparse.Namespace) -> str:
         words += ["--algorithms", args.algorithms]
     if args.max_steps:
         words += ["--max-steps", str(args.max_steps)]
+    if args.qtables:
+        words += ["--qtables", str(args.qtables)]
     return shlex.join(words)
 
 
 class Progress:
     """A progress bar on a TTY; otherwise one line per ~10 % (logs stay readable)."""
 
-    def __init__(self, stream: IO[str], width: int = 30) -> None:
+    def __init__(
+        self, stream: IO[str], width: int = 30, label: str = "bench", unit: str = "runs"
+    ) -> None:
         self.stream = stream
+        self.label = label
+        self.unit = unit
         self.width = width
         self.tty = stream.isatty()
         self.t0 = time.perf_counter()
@@ -113,12 +140,14 @@ class Progress:
         if self.tty:
             filled = round(frac * self.width)
             bar = "#" * filled + "." * (self.width - filled)
-            self.stream.write(f"\r[{bar}] {frac:4.0%} {done}/{total} runs {elapsed:.0f}s")
+            self.stream.write(f"\r[{bar}] {frac:4.0%} {done}/{total} {self.unit} {elapsed:.0f}s")
             if done >= total:
                 self.stream.write("\n")
         elif int(frac * 10) > self._decile:
             self._decile = int(frac * 10)
-            self.stream.write(f"bench: {frac:.0%} ({done}/{total} runs, {elapsed:.0f}s)\n")
+            self.stream.write(
+                f"{self.label}: {frac:.0%} ({done}/{total} {self.unit}, {elapsed:.0f}s)\n"
+            )
         self.stream.flush()
 
 
@@ -126,7 +155,11 @@ def run(args: argparse.Namespace) -> int:
     from swarmctl.benchout import markdown_tables, summary_doc, write_csv
 
     config = config_from_args(args)
-    result = run_bench(config, progress=Progress(sys.stderr))
+    executor = make_executor(args.executor, config.jobs, args.address)
+    try:
+        result = run_bench(config, progress=Progress(sys.stderr), executor=executor)
+    finally:
+        executor.close()
     doc = summary_doc(result, command=command_line(args))
     sys.stdout.write(markdown_tables(doc))
     if args.json:
@@ -139,7 +172,8 @@ def run(args: argparse.Namespace) -> int:
         write_figures(result, args.figures)
     print(
         f"bench: {len(result.scenarios)} missions x {len(config.algorithms)} algorithms x "
-        f"{config.runs} runs in {result.wall_time_s:.1f}s with {config.jobs} jobs",
+        f"{config.runs} runs in {result.wall_time_s:.1f}s "
+        f"{'on Ray' if args.executor == 'ray' else f'with {config.jobs} jobs'}",
         file=sys.stderr,
     )
     return 0

@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import signal
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -23,9 +21,11 @@ from typing import Any
 import numpy as np
 
 from swarmctl.errors import UserError
+from swarmctl.executors import LocalExecutor, RayExecutor
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.oracle import lower_bounds
-from swarmctl.planning.registry import make_planner
+from swarmctl.planning.qtable import load_tables
+from swarmctl.planning.registry import learns, make_planner
 from swarmctl.simulate import run_mission
 
 #: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
@@ -48,6 +48,8 @@ class BenchConfig:
         seed: seed of run 0.
         jobs: worker processes (1 runs everything in this process).
         max_steps: overrides each mission's ``limits.max_steps`` when set.
+        qtables: Q-tables (a ``.npz`` file or a directory of them, one per mission name) the
+            learning planners start from instead of fresh tables.
     """
 
     missions: tuple[Path, ...]
@@ -56,6 +58,14 @@ class BenchConfig:
     seed: int = 0
     jobs: int = 1
     max_steps: int | None = None
+    qtables: Path | None = None
+
+    def qtables_for(self, mission: Mission) -> Path | None:
+        """Tables the learners start from on ``mission``: the file ``qtables``, or
+        ``<mission name>.npz`` in the directory ``qtables`` (what ``swarmctl train`` writes)."""
+        if self.qtables is None or not self.qtables.is_dir():
+            return self.qtables
+        return self.qtables / f"{mission.name}.npz"
 
 
 @dataclass(frozen=True)
@@ -138,18 +148,21 @@ def _mission(path: str, max_steps: int | None) -> Mission:
     return mission
 
 
-def _worker_init() -> None:
-    """Ctrl-C ends a worker at once (instead of raising into its current run and going on
-    with the queued ones), so an interrupted bench stops promptly."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _run_chunk(
-    path: str, max_steps: int | None, algorithm: str, runs: tuple[int, ...], seed0: int
+    path: str,
+    max_steps: int | None,
+    algorithm: str,
+    runs: tuple[int, ...],
+    seed0: int,
+    qtables: str | None = None,
 ) -> list[RunRecord]:
-    """Worker entry point: runs ``runs`` of one mission with one algorithm."""
+    """Worker entry point: runs ``runs`` of one mission with one algorithm (a learner starting
+    from the tables in ``qtables`` when given)."""
     mission = _mission(path, max_steps)
     params = _params(mission, algorithm)
+    if qtables is not None and learns(algorithm):
+        spec = dataclasses.replace(mission.planner, qtable_in=Path(qtables), qtable_out=None)
+        mission = dataclasses.replace(mission, planner=spec)
     out = []
     for run in runs:
         res = run_mission(mission, algorithm=algorithm, seed=seed0 + run, params=params)
@@ -186,6 +199,23 @@ def _lower_bound(mission: Mission) -> LowerBound:
     return LowerBound(lb.steps_to_all_victims, lb.steps_to_full_map)
 
 
+def _checked_tables(config: BenchConfig, mission: Mission) -> str | None:
+    """The tables of ``mission`` as a path for the workers, checked readable here (one line
+    for a missing or foreign file, not a worker's traceback)."""
+    path = config.qtables_for(mission)
+    if path is None or not any(learns(a) for a in config.algorithms):
+        return None
+    if not path.is_file():
+        raise UserError(f"--qtables: {path}: no such file (for mission {mission.name})")
+    load_tables(path)
+    return str(path)
+
+
+def _mission_bound(path: str, max_steps: int | None) -> LowerBound:
+    """Worker entry point: the oracle's lower bounds of one mission."""
+    return _lower_bound(_mission(path, max_steps))
+
+
 def _chunks(config: BenchConfig, costs: list[float]) -> list[tuple[int, str, tuple[int, ...]]]:
     """(mission index, algorithm, runs) pieces, about ``_CHUNKS_PER_JOB`` per worker, the
     costliest missions first so the pool does not wait on one big mission at the end."""
@@ -204,8 +234,13 @@ def _cost(mission: Mission) -> float:
     return float((~mission.world.blocked_at(0.0)).sum()) * len(mission.fleet)
 
 
-def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchResult:
-    """Run every algorithm ``config.runs`` times on every mission; deterministic per seed."""
+def run_bench(
+    config: BenchConfig,
+    progress: ProgressFn | None = None,
+    executor: LocalExecutor | RayExecutor | None = None,
+) -> BenchResult:
+    """Run every algorithm ``config.runs`` times on every mission; deterministic per seed, the
+    same on every executor (default: ``config.jobs`` local processes)."""
     t0 = time.perf_counter()
     total = len(config.missions) * len(config.algorithms) * config.runs
     done = 0
@@ -223,25 +258,26 @@ def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchR
     for p in paths:  # parameter mistakes surface here as one line, not from a worker
         for alg in config.algorithms:
             make_planner(alg, _params(_mission(p, config.max_steps), alg), config.seed)
+    tables = [_checked_tables(config, _mission(p, config.max_steps)) for p in paths]
     work = [
-        (m, alg, (paths[m], config.max_steps, alg, runs, config.seed))
+        (m, alg, (paths[m], config.max_steps, alg, runs, config.seed, tables[m]))
         for m, alg, runs in _chunks(config, costs)
     ]
-    if config.jobs <= 1:
-        bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
-        for m, algorithm, args in work:
-            collect(m, algorithm, _run_chunk(*args))
-    else:
-        with ProcessPoolExecutor(max_workers=config.jobs, initializer=_worker_init) as pool:
-            futures = {pool.submit(_run_chunk, *args): (m, alg) for m, alg, args in work}
-            try:
-                # the bounds are computed here while the workers run
-                bounds = [_lower_bound(_mission(p, config.max_steps)) for p in paths]
-                for future in as_completed(futures):
-                    collect(*futures[future], future.result())
-            except BaseException:  # Ctrl-C or a failed run: do not start the rest
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
+    # the oracle's bounds go to the executor too, so they are computed while the runs are
+    tasks = [(_run_chunk, args) for _, _, args in work]
+    tasks += [(_mission_bound, (p, config.max_steps)) for p in paths]
+    bounds: list[LowerBound | None] = [None] * len(paths)
+    owned = executor is None
+    executor = LocalExecutor(config.jobs) if executor is None else executor
+    try:
+        for i, result in executor.run(tasks):
+            if i < len(work):
+                collect(work[i][0], work[i][1], result)
+            else:
+                bounds[i - len(work)] = result
+    finally:
+        if owned:
+            executor.close()
     scenarios = []
     for m, path in enumerate(paths):
         mission = _mission(path, config.max_steps)
@@ -256,7 +292,7 @@ def run_bench(config: BenchConfig, progress: ProgressFn | None = None) -> BenchR
                 victims=len(mission.world.victims),
                 max_steps=mission.limits.max_steps,
                 step_duration_s=mission.step_duration_s,
-                lower_bound=bounds[m],
+                lower_bound=bounds[m],  # type: ignore[arg-type]
                 records=tuple(records),
             )
         )

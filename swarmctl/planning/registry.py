@@ -14,6 +14,7 @@ from swarmctl.planning.algorithms.minpos import MinPos, MinPosParams
 from swarmctl.planning.algorithms.nearest_frontier import NearestFrontier, NearestFrontierParams
 from swarmctl.planning.algorithms.random import RandomParams, RandomSearch
 from swarmctl.planning.algorithms.uce import UCE, UCEParams
+from swarmctl.planning.learner import QLearningPlanner
 from swarmctl.planning.params import parse_params
 from swarmctl.planning.planner import Planner
 
@@ -44,6 +45,11 @@ def _lookup(name: str) -> tuple[type, type]:
         raise UserError(
             f"planner.algorithm: unknown algorithm {name!r} (valid: {', '.join(ALGORITHMS)})"
         ) from None
+
+
+def learns(name: str) -> bool:
+    """Planner ``name`` learns Q-tables (it can save them and start from saved ones)."""
+    return issubclass(_lookup(name)[0], QLearningPlanner)
 
 
 def make_planner(name: str, params: Mapping[str, Any] | None = None, seed: int = 0) -> Planner:
