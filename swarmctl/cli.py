@@ -1,4 +1,4 @@
-"""The ``swarmctl`` command line: ``fly``, ``bench`` and ``replay``.
+"""The ``swarmctl`` command line: ``fly``, ``bench``, ``replay``, ``train`` and ``sweep``.
 
 Each subcommand lives in its own module exposing ``add_arguments(parser)`` and
 ``run(args) -> int``; this file only wires them and turns user errors into one line, exit 2.
@@ -18,6 +18,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "fly": ("swarmctl.fly", "fly a mission with MAVLink vehicles (embedded mock by default)"),
     "bench": ("swarmctl.bench", "run planners headless on missions and print the paper's tables"),
     "replay": ("swarmctl.replay", "debrief a recorded flight: timeline, figures, re-broadcast"),
+    "train": ("swarmctl.train", "fly a learner over repeated missions, carrying its Q-tables"),
+    "sweep": ("swarmctl.sweep", "run a grid of planner, map, fleet and sensor settings"),
 }
 
 

@@ -12,7 +12,9 @@ from swarmctl.world.generate import generate
 
 
 def test_generated_world_places_the_fleet_at_the_portal_and_victims_on_reachable_cells():
-    mission = world_mission({"kind": "maze", "seed": 4, "rows": 33, "cols": 33}, agents=4, victims=3)
+    mission = world_mission(
+        {"kind": "maze", "seed": 4, "rows": 33, "cols": 33}, agents=4, victims=3
+    )
     blocked = generate("maze", 4, rows=33, cols=33)
     assert np.array_equal(mission.world.blocked, blocked)
     assert list(mission.starts) == ["uav1", "uav2", "uav3", "uav4"]
