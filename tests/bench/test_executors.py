@@ -10,6 +10,8 @@ import pytest
 from swarmctl.benchrun import BenchConfig, run_bench, suite_dir
 from swarmctl.cli import main
 from swarmctl.executors import LocalExecutor, RayExecutor
+from swarmctl.sweep import run_sweep
+from swarmctl.sweepspec import load_sweep
 
 CONFIG = BenchConfig(
     missions=(suite_dir() / "quickstart.yaml", suite_dir() / "paper" / "maze-1.yaml"),
@@ -58,3 +60,15 @@ def test_bad_executor_flags_are_one_line_errors(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["bench", quick, "--runs", "1", "--executor", "dask"])
     assert exit_info.value.code == 2 and "invalid choice" in capsys.readouterr().err
+
+
+def test_a_sweep_on_ray_writes_the_local_sweep_runs(ray_executor, tmp_path):
+    grid = tmp_path / "grid.yaml"
+    grid.write_text(
+        "worlds: [{kind: roadmap, seed: 2, rows: 32, cols: 32}]\nvictims: 2\n"
+        "algorithms: [gwo-iql, uce]\nfleet_sizes: [2, 3]\nruns: 2\n"
+    )
+    spec = load_sweep(grid)
+    local = run_sweep(spec, tmp_path / "local", LocalExecutor(2))
+    on_ray = run_sweep(spec, tmp_path / "ray", ray_executor)
+    assert on_ray == local and len(local) == 8

@@ -1,0 +1,99 @@
+"""``swarmctl sweep``: the grid's runs are bench's runs, results files, resume, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from swarmctl.benchrun import BenchConfig, run_bench, suite_dir
+from swarmctl.cli import main
+
+QUICK = suite_dir() / "quickstart.yaml"
+
+
+def _write(tmp_path, text, name="grid.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _grid(tmp_path, extra=""):
+    return _write(
+        tmp_path,
+        f"missions: [{QUICK}]\nalgorithms: [gwo-iql, cme]\nruns: 3\nseed: 4\n{extra}",
+    )
+
+
+def test_sweep_runs_are_the_bench_runs_of_the_same_seeds(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["sweep", str(_grid(tmp_path)), "--out", str(out), "--jobs", "2"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    bench = run_bench(BenchConfig(missions=(QUICK,), algorithms=("gwo-iql", "cme"), runs=3, seed=4))
+    want = [
+        (r.algorithm, r.seed, r.steps, r.steps_to_all_victims) for r in bench.scenarios[0].records
+    ]
+    got = [(r["algorithm"], r["seed"], r["steps"], r["steps_to_all_victims"]) for r in doc["runs"]]
+    assert got == want
+    assert [s["runs"] for s in doc["summary"]] == [3, 3]
+    assert len((out / "results.csv").read_text().splitlines()) == 1 + 6
+    assert "| quickstart | gwo-iql |" in capsys.readouterr().out
+
+
+def test_an_interrupted_sweep_resumes_and_keeps_the_finished_runs(tmp_path, capsys):
+    grid = _grid(tmp_path, "fleet_sizes: [1, 2]\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(grid), "--out", str(out)]) == 0
+    full = json.loads((out / "results.json").read_text())["runs"]
+    lines = (out / "runs.jsonl").read_text().splitlines()
+    assert len(lines) == 12
+    # as if stopped after 5 runs, the 6th line half written
+    (out / "runs.jsonl").write_text("\n".join(lines[:5]) + "\n" + lines[5][:30])
+    (out / "results.json").unlink()
+    capsys.readouterr()
+    assert main(["sweep", str(grid), "--out", str(out)]) == 0
+    assert "resuming, 5 of 12 runs already done" in capsys.readouterr().err
+    assert json.loads((out / "results.json").read_text())["runs"] == full
+
+
+def test_a_changed_sweep_file_does_not_resume_into_old_results(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["sweep", str(_grid(tmp_path)), "--out", str(out)]) == 0
+    changed = _grid(tmp_path, "sensor_ranges: [2]\n")
+    assert main(["sweep", str(changed), "--out", str(out)]) == 2
+    assert "written by another sweep" in capsys.readouterr().err
+
+
+def test_worlds_fleet_sizes_sensor_ranges_and_params_make_the_grid(tmp_path):
+    grid = _write(
+        tmp_path,
+        "worlds: [{kind: maze, seed: 1, rows: 21, cols: 21}, "
+        f"{suite_dir() / 'maps/maze-1.map'}]\n"
+        "victims: 2\nalgorithms: [iql]\nparams: {alpha: [0.1, 0.5]}\nfleet_sizes: [1, 3]\n"
+        "sensor_ranges: [1, 2]\nruns: 1\nmax_steps: 400\n",
+    )
+    out = tmp_path / "out"
+    assert main(["sweep", str(grid), "--out", str(out), "--jobs", "2"]) == 0
+    summary = json.loads((out / "results.json").read_text())["summary"]
+    assert len(summary) == 2 * 2 * 2 * 2
+    assert {s["agents"] for s in summary} == {1, 3}
+    assert {s["params"] for s in summary} == {'{"alpha": 0.1}', '{"alpha": 0.5}'}
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("missions: [nope.yaml]\n", "missions[0]: no such mission file"),
+        (f"missions: [{QUICK}]\nalgoritms: [cme]\n", "algoritms: unknown key"),
+        (f"missions: [{QUICK}]\nalgorithms: [cmx]\n", "algorithms[0]: unknown algorithm"),
+        (f"missions: [{QUICK}]\nalgorithms: [iql]\nparams: {{alpha: 7}}\n", "params: iql:"),
+        (f"missions: [{QUICK}]\nfleet_sizes: [5]\n", "fleet_sizes: 5 UAVs, but quickstart has 2"),
+        (f"missions: [{QUICK}]\nruns: 0\n", "runs: expected an integer >= 1"),
+        ("worlds: [{kind: cave}]\n", "worlds[0].kind"),
+        ("missions: [a, b\n", "YAML syntax error"),
+    ],
+)
+def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, text, message):
+    assert main(["sweep", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
