@@ -59,11 +59,14 @@ class Point:
         )
 
     def label(self) -> dict[str, Any]:
-        world = (
-            self.world if isinstance(self.world, str) else json.dumps(self.world, sort_keys=True)
-        )
+        if isinstance(self.world, str):
+            world = Path(self.world).stem
+        else:  # kind-seed and the generator's other parameters
+            spec = dict(self.world)
+            extra = ",".join(f"{k}={spec[k]}" for k in sorted(spec) if k not in ("kind", "seed"))
+            world = f"{spec['kind']}-{spec.get('seed', 0)}" + (f" {extra}" if extra else "")
         return {
-            "world": Path(world).stem if self.world_kind != "generate" else world,
+            "world": world,
             "algorithm": self.algorithm,
             "params": json.dumps(self.params, sort_keys=True) if self.params else "",
             "agents": self.agents,
