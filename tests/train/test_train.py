@@ -160,3 +160,14 @@ def test_tables_of_another_map_are_a_one_line_error(trained, capsys):
     assert code == 2 and "another map or victim count" in err
     assert main(["bench", str(maze), "--qtables", str(trained.with_suffix(".csv"))]) == 2
     assert "not a Q-table file" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_published_first_five_episodes_of_maze1_are_reproduced(tmp_path, capsys):
+    """docs/learning.md: maze-1, 5 learners, first 5 episodes: 441 carried, 451 fresh."""
+    maze = suite_dir() / "paper" / "maze-1.yaml"
+    args = ["train", str(maze), "--episodes", "5", "--learners", "5", "--jobs", "2"]
+    assert main(args + ["--out", str(tmp_path / "q.npz")]) == 0
+    out = capsys.readouterr().out
+    assert "| maze-1 | carried | 441 (25/25) | 441 (25/25) |" in out
+    assert "| maze-1 | fresh | 451 (25/25) | 451 (25/25) |" in out
