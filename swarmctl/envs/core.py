@@ -144,6 +144,7 @@ class RescueSim:
         self._positions = np.zeros((len(self.agents_all), 2), dtype=np.int64)
         self._flat = np.zeros(len(self.agents_all), dtype=np.intp)  # cell in the padded map
         self._live = np.zeros(len(self.agents_all), dtype=bool)
+        self._all_live = False
         self._padded_version = -1
 
     # ----------------------------------------------------------------- dynamics
@@ -197,18 +198,17 @@ class RescueSim:
         return self.engine
 
     def _sync(self) -> None:
+        """Fresh position, live and flat-cell arrays (so arrays handed out before stay as they
+        were) and the padded belief when it changed."""
         engine = self._require()
-        for a, (r, c) in engine.positions.items():
-            self._positions[self._index[a]] = (r, c)
-        r = self.patch_radius
-        self._flat[:] = (self._positions[:, 0] + r) * self._padded.shape[1] + (
-            self._positions[:, 1] + r
-        )
-        self._live[:] = False
-        for a in engine.live:
-            self._live[self._index[a]] = True
+        positions, live = engine.positions, set(engine.live)
+        r, width = self.patch_radius, self._padded.shape[1]
+        cells = [positions[a] for a in self.agents_all]
+        self._positions = np.array(cells, dtype=np.int64)
+        self._flat = np.array([(c[0] + r) * width + c[1] + r for c in cells], dtype=np.intp)
+        self._live = np.array([a in live for a in self.agents_all], dtype=bool)
+        self._all_live = len(live) == len(self.agents_all)
         if engine.belief.version != self._padded_version:
-            r = self.patch_radius
             rows, cols = self.config.shape
             self._padded[r : r + rows, r : r + cols] = engine.belief.state
             self._padded_version = engine.belief.version
@@ -220,11 +220,13 @@ class RescueSim:
         return self._flat_padded[self._flat[:, None, None] + self._patch_offsets]
 
     def positions(self) -> np.ndarray:
-        """``(agents, 2)`` cells of every possible agent (its last cell once it left)."""
-        return self._positions.copy()
+        """``(agents, 2)`` cells of every possible agent (its last cell once it left); a new
+        array after every step."""
+        return self._positions
 
     def live_mask(self) -> np.ndarray:
-        return self._live.copy()
+        """``(agents,)`` still in the mission; a new array after every step."""
+        return self._live
 
     def found_victims(self) -> int:
         return len(self._require().found_victims)
@@ -234,21 +236,24 @@ class RescueSim:
         cut corner) and its cell is not held by another live agent: the learner's admissible
         set. Stay is always 1; agents no longer live get only stay."""
         free = self._flat_padded[self._flat[:, None, None] + self._mask_offsets] == FREE
-        mask = free.all(axis=1)
+        mask = free.all(axis=1)  # stay: the own cell, always known free
         engine = self._require()
         live = engine.live
-        index = self._index
-        for a in live:
-            ra, ca = engine.positions[a]
-            for b in live:
-                if b != a:
-                    rb, cb = engine.positions[b]
-                    k = _ACTION_OF.get((rb - ra, cb - ca))
-                    if k is not None:
-                        mask[index[a], k] = False
-        mask[:, 0] = True
-        mask[~self._live, 1:] = False
-        return mask.astype(np.int8)
+        if len(live) > 1:
+            index, positions = self._index, engine.positions
+            for a in live:
+                ra, ca = positions[a]
+                for b in live:
+                    if b != a:
+                        rb, cb = positions[b]
+                        k = _ACTION_OF.get((rb - ra, cb - ca))
+                        if k is not None:
+                            mask[index[a], k] = False
+        if not self._all_live:
+            gone = ~self._live
+            mask[gone] = False
+            mask[gone, 0] = True
+        return mask.view(np.int8)
 
 
 def check_actions(actions: Mapping[str, object], live: tuple[str, ...]) -> dict[str, int]:
