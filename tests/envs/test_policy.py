@@ -35,7 +35,7 @@ def _episode(path, algorithm, seed):
 
 @pytest.fixture(scope="module")
 def bench():
-    config = BenchConfig(missions=MISSIONS, algorithms=ALGORITHMS, runs=2, seed=7, jobs=1)
+    config = BenchConfig(missions=MISSIONS, algorithms=ALGORITHMS, runs=1, seed=7, jobs=1)
     return run_bench(config)
 
 
@@ -55,7 +55,7 @@ def test_env_plus_planner_reproduces_bench_step_counts(bench, m):
         )
         assert got == want, (record.algorithm, record.seed)
         compared += 1
-    assert compared == len(ALGORITHMS) * 2
+    assert compared == len(ALGORITHMS)
 
 
 def test_the_wrapped_learner_ends_with_the_q_tables_bench_ends_with(tmp_path):

@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 TIMEOUT_S = 120
 
@@ -47,6 +49,7 @@ def test_train_example_writes_tables_and_the_learning_curve(tmp_path):
     assert len(out.with_suffix(".csv").read_text().splitlines()) == 1 + 2 * 2 * 10
 
 
+@pytest.mark.slow  # Ray's start-up and its workers' imports: ~10 s
 def test_sweep_example_runs_on_a_local_ray(tmp_path):
     out = tmp_path / "results"
     result = _run(
