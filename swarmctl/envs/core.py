@@ -38,6 +38,23 @@ def default_mission_path() -> Path:
     return suite_dir() / "quickstart.yaml"
 
 
+def as_mission(world: Mission | str | Path | Mapping[str, object] | None) -> Mission:
+    """A mission from what an environment was given: a :class:`Mission`, a mission file, a
+    Moving AI ``.map`` file or ``generate`` parameters (``{"kind": "tunnel", "seed": 3}``; these
+    two with :func:`~swarmctl.envs.worlds.world_mission`'s defaults), None for the quickstart."""
+    from swarmctl.envs.worlds import world_mission
+
+    if world is None:
+        return load_mission(default_mission_path())
+    if isinstance(world, Mission):
+        return world
+    if isinstance(world, Mapping):
+        return world_mission(world)
+    if Path(world).suffix == ".map":
+        return world_mission(world)
+    return load_mission(world)
+
+
 class ActionPlanner(Planner):
     """A planner that proposes the actions it was given and keeps the rewards it is handed.
 
@@ -106,8 +123,7 @@ class RescueSim:
     """One mission, resettable, stepped with one action per live UAV.
 
     Args:
-        mission: a :class:`Mission` or the path of a mission file (default: the bundled
-            quickstart).
+        mission: see :func:`as_mission` (default: the bundled quickstart).
         stop_when: the engine's end condition, ``explored`` (bench's default: every victim
             found and nothing reachable left unknown) or ``victims``.
         patch_radius: half-width of the local belief patch in each observation.
@@ -115,15 +131,13 @@ class RescueSim:
 
     def __init__(
         self,
-        mission: Mission | str | Path | None = None,
+        mission: Mission | str | Path | Mapping[str, object] | None = None,
         stop_when: str = "explored",
         patch_radius: int = DEFAULT_PATCH_RADIUS,
     ) -> None:
         if patch_radius < 1:
             raise ValueError(f"patch_radius must be at least 1, got {patch_radius}")
-        if mission is None:
-            mission = default_mission_path()
-        self.mission = mission if isinstance(mission, Mission) else load_mission(mission)
+        self.mission = as_mission(mission)
         self.stop_when = stop_when
         self.config = engine_config(self.mission, stop_when)
         self.agents_all: tuple[str, ...] = self.config.agents

@@ -12,6 +12,7 @@ is terminated and leaves ``agents``; the mission's end terminates the rest (or t
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +32,9 @@ class TunnelRescueParallelEnv(ParallelEnv):
     """The mission's UAVs as PettingZoo agents on the bench's engine, world and reward.
 
     Args:
-        mission: a :class:`~swarmctl.mission.Mission` or mission file (default: the bundled
-            quickstart tunnel); ``reset(options={"mission": path})`` switches to another.
+        mission: a :class:`~swarmctl.mission.Mission`, a mission file, a Moving AI ``.map``
+            file or generator parameters (:func:`~swarmctl.envs.core.as_mission`; default: the
+            bundled quickstart tunnel); ``reset(options={"mission": ...})`` switches to another.
         render_mode: ``rgb_array`` or ``ansi`` (or None).
         stop_when: ``explored`` (as bench) or ``victims`` (the episode ends at the last victim).
         patch_radius: half-width of the belief patch.
@@ -42,7 +44,7 @@ class TunnelRescueParallelEnv(ParallelEnv):
 
     def __init__(
         self,
-        mission: Mission | str | Path | None = None,
+        mission: Mission | str | Path | Mapping[str, Any] | None = None,
         render_mode: str | None = None,
         stop_when: str = "explored",
         patch_radius: int = DEFAULT_PATCH_RADIUS,

@@ -10,6 +10,7 @@ mission's end, truncated at ``limits.max_steps``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,7 @@ class TunnelRescueEnv(gym.Env):
 
     def __init__(
         self,
-        mission: Mission | str | Path | None = None,
+        mission: Mission | str | Path | Mapping[str, Any] | None = None,
         render_mode: str | None = None,
         stop_when: str = "explored",
         patch_radius: int = DEFAULT_PATCH_RADIUS,

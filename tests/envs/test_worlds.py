@@ -36,3 +36,11 @@ def test_moving_ai_map_is_a_world():
 def test_a_map_too_small_for_the_fleet_is_a_value_error():
     with pytest.raises(ValueError, match="free cells"):
         world_mission({"kind": "maze", "seed": 0, "rows": 5, "cols": 5}, agents=8, victims=8)
+
+
+def test_the_constructor_and_reset_options_take_a_map_file_or_generator_parameters():
+    env = TunnelRescueParallelEnv({"kind": "tunnel", "seed": 3, "length_cells": 60})
+    obs, _ = env.reset()
+    assert env.sim.mission.name == "tunnel-3" and len(obs) == 4
+    obs, _ = env.reset(options={"mission": suite_dir() / "maps" / "maze-2.map"})
+    assert env.sim.mission.name == "maze-2" and env.sim.mission.world.shape == (33, 33)
