@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -97,3 +101,32 @@ def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, text, message):
     assert main(["sweep", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.slow  # two sweeps of 40 maze runs and one cut short: ~10 s
+def test_ctrl_c_stops_a_sweep_and_the_same_command_finishes_it(tmp_path):
+    grid = _write(
+        tmp_path,
+        f"missions: [{suite_dir() / 'paper' / 'maze-1.yaml'}]\nalgorithms: [gwo-iql, cme]\n"
+        "runs: 20\n",
+    )
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "swarmctl", "sweep", str(grid), "--out", str(out)]
+    proc = subprocess.Popen(command + ["--jobs", "2"], stderr=subprocess.PIPE, text=True)
+    runs = out / "runs.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if runs.exists() and len(runs.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 130
+    assert "interrupted" in proc.stderr.read()
+    kept = len(runs.read_text().splitlines())
+    assert 2 <= kept < 40
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert resumed.returncode == 0
+    assert f"resuming, {kept} of 40 runs already done" in resumed.stderr
+    assert main(["sweep", str(grid), "--out", str(tmp_path / "whole"), "--jobs", "2"]) == 0
+    whole = json.loads((tmp_path / "whole" / "results.json").read_text())["runs"]
+    assert json.loads((out / "results.json").read_text())["runs"] == whole
