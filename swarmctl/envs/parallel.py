@@ -136,13 +136,19 @@ class TunnelRescueParallelEnv(ParallelEnv):
         others = np.empty(self._others_index.shape + (3,), dtype=np.int64)
         others[..., 0] = live
         others[..., 1:] = (pos[self._others_index] - pos[:, None, :]) * live[..., None]
-        victims = np.array([sim.found_victims(), sim.n_victims], dtype=np.int64)
+        victims = np.empty((len(pos), 2), dtype=np.int64)  # a row per agent, none shared
+        victims[:] = (sim.found_victims(), sim.n_victims)
         obs: dict[str, dict[str, np.ndarray]] = {}
         infos: dict[str, dict[str, Any]] = {}
         index = sim._index
         for a in agents:
             i = index[a]
-            obs[a] = {"cell": pos[i], "victims": victims, "others": others[i], "patch": patches[i]}
+            obs[a] = {
+                "cell": pos[i],
+                "victims": victims[i],
+                "others": others[i],
+                "patch": patches[i],
+            }
             infos[a] = {"action_mask": masks[i]}
         return obs, infos
 
