@@ -62,6 +62,8 @@ class TrainConfig:
             )
         if not 1 <= self.episodes <= SEED_STRIDE:
             raise UserError(f"--episodes: must be in 1..{SEED_STRIDE}, got {self.episodes}")
+        if self.seed < 0:
+            raise UserError(f"--seed: must be >= 0, got {self.seed}")
         if self.learners < 1:
             raise UserError(f"--learners: must be at least 1, got {self.learners}")
         if self.jobs < 1:

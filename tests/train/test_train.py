@@ -129,6 +129,8 @@ def test_suite_training_writes_one_table_per_mission_and_bench_reads_the_directo
     [
         (["--algorithm", "cme"], "--algorithm: 'cme' learns no Q-table"),
         (["--episodes", "0"], "--episodes: must be in 1..1000"),
+        (["--seed", "-1"], "--seed: must be >= 0"),
+        (["--learners", "0"], "--learners: must be at least 1"),
         (["--out", "/nonexistent-dir/q.npz"], "--out: directory of"),
         (["--out", "q.txt"], "expected a .npz file"),
         (["--suite", "nonesuch"], "give either --suite or mission files"),
