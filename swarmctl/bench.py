@@ -81,6 +81,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
     ):
         if value is not None and value < 1:
             raise UserError(f"{flag}: must be at least 1, got {value}")
+    if args.seed < 0:
+        raise UserError(f"--seed: must be >= 0, got {args.seed}")
     if args.suite:
         missions = tuple(suite_missions(args.suite))
     else:

@@ -57,6 +57,8 @@ def test_bad_executor_flags_are_one_line_errors(capsys):
     quick = str(suite_dir() / "quickstart.yaml")
     assert main(["bench", quick, "--runs", "1", "--address", "auto"]) == 2
     assert "--address: only with --executor ray" in capsys.readouterr().err
+    assert main(["bench", quick, "--runs", "1", "--seed", "-1"]) == 2
+    assert "--seed: must be >= 0, got -1" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exit_info:
         main(["bench", quick, "--runs", "1", "--executor", "dask"])
     assert exit_info.value.code == 2 and "invalid choice" in capsys.readouterr().err
