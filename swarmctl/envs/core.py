@@ -180,7 +180,8 @@ class RescueSim:
         world, sensor = self.mission.world, self.mission.sensor
         engine = MissionEngine(self.config, self.planner)
         engine.start({a: world.observe(self.config.starts[a], 0.0, sensor) for a in engine.live})
-        fail_in_hazards(engine, world, 0.0)
+        if not engine.done:  # as bench: the hazards are checked before each decision
+            fail_in_hazards(engine, world, 0.0)
         self.engine = engine
         self.planner.rewards = {}
         self._padded_version = -1
