@@ -264,31 +264,37 @@ def _cmd_mission_start(v: Vehicle, p: list[float], src: tuple[int, int], t_s: fl
 
 
 def _cmd_message_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    result, text = v.streams[v._reply_channel].set_message_interval(p[0], p[1], t_s)
-    if text:
-        v.reply(M.MAVLink_statustext_message(M.MAV_SEVERITY_INFO, text.encode(), 0, 0))
+    table = v.streams[v._reply_channel]
+    result, text = table.set_message_interval(p[0], p[1], p[2], t_s)
+    if text:  # GCS_SEND_TEXT: to every link
+        v.statustext(M.MAV_SEVERITY_INFO, text)
     return result
 
 
 def _cmd_get_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    msg_id = _int(p[0])
-    if not 0 <= msg_id <= 0xFFFF:
-        return DENIED
-    v.reply(
-        M.MAVLink_message_interval_message(msg_id, v.streams[v._reply_channel].interval_us(msg_id))
-    )
-    return ACCEPTED
+    result, msg_id, interval_us = v.streams[v._reply_channel].get_message_interval(p[0])
+    v.reply(M.MAVLink_message_interval_message(msg_id, interval_us))
+    return result
 
 
 def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    """MAV_CMD_REQUEST_MESSAGE: one message now, on this link. Unknown ids are refused
-    (PX4 ``handle_request_message_command``: DENIED; ArduPilot
-    ``handle_command_request_message``: FAILED when there is no ``ap_message``)."""
-    msg_id = _int(p[0])
+    """MAV_CMD_REQUEST_MESSAGE: one message on this link. PX4 sends it before the ACK and
+    DENIES an id it has no stream for (``handle_request_message_command``); ArduPilot queues it
+    after the ACK and FAILS an id without an ``ap_message`` (``handle_command_request_message``,
+    which also answers MESSAGE_INTERVAL as GET_MESSAGE_INTERVAL of param2)."""
     policy = v.flavour.streams
-    refused = FAILED if policy.groups is not None else DENIED
-    if not math.isfinite(p[0]) or not policy.known(msg_id) and msg_id != M.MAVLINK_MSG_ID_HEARTBEAT:
+    deferred = policy.groups is not None
+    refused = FAILED if deferred else DENIED
+    if not math.isfinite(p[0]):
         return refused
+    msg_id = int(p[0])
+    if deferred and msg_id == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
+        return _cmd_get_interval(v, p[1:], src, t_s)
+    if not policy.known(msg_id) and msg_id != M.MAVLINK_MSG_ID_HEARTBEAT:
+        return refused
+    if deferred:
+        v._requested.append((v._reply_channel, msg_id))
+        return ACCEPTED
     msg = v.telemetry.build(msg_id)
     if msg is None:
         return refused

@@ -20,8 +20,10 @@ never changes what another link receives:
   ``STREAM_EXTENDED_STATUS_msgs`` ... ``STREAM_EXTRA3_msgs``). REQUEST_DATA_STREAM sets a group's
   rate on the link it arrived on (``GCS_MAVLINK::handle_request_data_stream`` in
   ``GCS_Common.cpp``); SET_MESSAGE_INTERVAL sets one message (``GCS_MAVLINK::set_message_interval``:
-  0 = the group's rate, -1 = stop, under 1000 us = 1 ms, above 60 s = 60 s, an id without an
-  ``ap_message`` is refused with STATUSTEXT "No ap_message for mavlink id (N)").
+  0 = the group's rate (not sent outside any group), -1 = stop, other negatives DENIED, above
+  60 s = 60 s, faster than one scheduler loop DENIED ("... too fast. Increase SCHED_LOOP_RATE"),
+  an id without an ``ap_message`` DENIED with STATUSTEXT "No ap_message for mavlink id (N)";
+  ``handle_command_set_message_interval`` DENIES a non-zero param3).
 
 Rates are simulated Hz; the mock sends at most one message of a stream per physics tick.
 """
@@ -108,6 +110,9 @@ _ARDUPILOT_UNGROUPED = (
     AUTOPILOT_VERSION,
 )
 _INT32_MAX = 2**31 - 1
+#: the shortest interval ArduCopter streams at: one loop of its 400 Hz scheduler
+#: (SCHED_LOOP_RATE), in whole ms; shorter requests are DENIED (``cap_message_interval``)
+ARDUCOPTER_MIN_INTERVAL_MS = 1000 // 400
 
 
 @dataclass(frozen=True)
@@ -210,10 +215,14 @@ class StreamTable:
         return out
 
     # -- requests ---------------------------------------------------------------------------
-    def set_message_interval(self, param1: float, param2: float, t_s: float) -> tuple[int, str]:
+    def set_message_interval(
+        self, param1: float, param2: float, param3: float, t_s: float
+    ) -> tuple[int, str]:
         """MAV_CMD_SET_MESSAGE_INTERVAL on this link: (MAV_RESULT, STATUSTEXT or "")."""
         if self.policy.groups is None:
             return self._px4_interval(param1, param2, t_s), ""
+        if param3 != 0:  # NaN included
+            return DENIED, ""
         return self._ardupilot_interval(param1, param2, t_s)
 
     def _px4_interval(self, param1: float, param2: float, t_s: float) -> int:
@@ -244,17 +253,20 @@ class StreamTable:
         msg_id, interval_us = int(param1), int(param2)
         if not self.policy.known(msg_id):
             return DENIED, f"No ap_message for mavlink id ({msg_id})"
-        if interval_us == 0:
+        if interval_us == 0:  # the default: the group's rate; outside any group, not sent
             group = self.policy.group_of(msg_id)
-            if group is None:
-                return FAILED, ""  # no default interval for a message outside the groups
-            hz = self.group_hz.get(group, 0.0)
+            hz = 0.0 if group is None else self.group_hz.get(group, 0.0)
         elif interval_us == -1:
             hz = 0.0
-        elif interval_us < 1000:
-            hz = 1000.0  # "don't squash sub-ms times to zero": 1 ms, capped at the tick
+        elif interval_us < 0:
+            return DENIED, ""
         else:
-            hz = 1000.0 / (min(interval_us, 60_000_000) // 1000)
+            interval_ms = 1 if interval_us < 1000 else min(interval_us, 60_000_000) // 1000
+            if interval_ms < ARDUCOPTER_MIN_INTERVAL_MS:  # cap_message_interval
+                return DENIED, (
+                    f"Requested rate for message ID {msg_id} too fast. Increase SCHED_LOOP_RATE"
+                )
+            hz = 1000.0 / interval_ms
         self.set_hz(msg_id, hz, t_s)
         return ACCEPTED, ""
 
@@ -277,7 +289,16 @@ class StreamTable:
             for msg_id in groups[sid]:
                 self.set_hz(msg_id, 1000.0 / (1000 // hz) if hz > 0 else 0.0, t_s)
 
-    def interval_us(self, msg_id: int) -> int:
-        """MESSAGE_INTERVAL.interval_us for ``msg_id``: -1 when not streamed."""
+    def get_message_interval(self, param1: float) -> tuple[int, int, int]:
+        """MAV_CMD_GET_MESSAGE_INTERVAL: (MAV_RESULT, message id, MESSAGE_INTERVAL.interval_us).
+
+        ArduPilot (``handle_command_get_message_interval``): an id above 16 bits or without an
+        ``ap_message`` gets interval 0 and FAILED, a message not streamed -1. PX4
+        (``MavlinkReceiver::get_message_interval``): the stream's interval, 0 without one."""
+        msg_id = int(param1) if math.isfinite(param1) else 0
         iv = self.interval_s.get(msg_id)
-        return -1 if iv is None else int(round(iv * 1e6))
+        if self.policy.groups is None:
+            return ACCEPTED, msg_id & 0xFFFF, 0 if iv is None else int(round(iv * 1e6))
+        if not 0 <= msg_id < 2**16 or not self.policy.known(msg_id):
+            return FAILED, msg_id & 0xFFFF, 0
+        return ACCEPTED, msg_id, -1 if iv is None else int(round(iv * 1e6))

@@ -85,6 +85,8 @@ class Vehicle:
         ]
         self._reply_channel = 0  # the link the message being handled came in on
         self._routes: dict[int, set[int]] = {}  # system id -> links it was seen on
+        self._requested: list[tuple[int, int]] = []  # (link, msg id) asked for once
+        self._text_id = 0  # id of the last chunked STATUSTEXT
         self._packers: dict[int, Packer] = {}
         self._guard = SigningGuard(env.signing_key) if env.signing_key is not None else None
         self._parser = M.MAVLink(None)
@@ -192,7 +194,16 @@ class Vehicle:
             self.statustext(M.MAV_SEVERITY_INFO, "GPS regained")
 
     def statustext(self, severity: int, text: str) -> None:
-        self.send(M.MAVLink_statustext_message(severity, text[:50].encode(), 0, 0))
+        """STATUSTEXT on every link; over 50 characters in chunks of one id (MAVLink 2's
+        ``id``/``chunk_seq``, as both autopilots send long texts)."""
+        data = text.encode()
+        if len(data) <= 50:
+            self.send(M.MAVLink_statustext_message(severity, data, 0, 0))
+            return
+        self._text_id = self._text_id % 0xFFFF + 1
+        for seq, start in enumerate(range(0, len(data), 50)):
+            chunk = data[start : start + 50]
+            self.send(M.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     def send(self, msg: M.MAVLink_message, channel: int | None = None) -> None:
         """Send from the autopilot component on ``channel`` (None: every link, like events)."""
@@ -419,6 +430,11 @@ class Vehicle:
             for msg_id in (HOME_POSITION, GPS_GLOBAL_ORIGIN):
                 out.append((None, self.telemetry.build(msg_id)))
         built: dict[int, Any] = {}
+        for ch, msg_id in self._requested:
+            msg = self.telemetry.build(msg_id)
+            if msg is not None:
+                out.append((ch, msg))
+        self._requested.clear()
         for ch, table in enumerate(self.streams):
             for msg_id in table.due(t_s):
                 if msg_id not in built:

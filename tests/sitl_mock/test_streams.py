@@ -143,42 +143,49 @@ async def test_px4_streams_its_link_modes_defaults_unasked_and_ignores_request_d
 
 
 @pytest.mark.parametrize(
-    ("autopilot", "param1", "param2", "result"),
+    ("autopilot", "param1", "param2", "param3", "result"),
     [
         # PX4 MavlinkReceiver::set_message_interval: unknown id or HEARTBEAT -> FAILED
-        ("px4", NAN, 100_000, M.MAV_RESULT_FAILED),
-        ("px4", INF, 100_000, M.MAV_RESULT_FAILED),
-        ("px4", 70_000, 100_000, M.MAV_RESULT_FAILED),
-        ("px4", 0, 100_000, M.MAV_RESULT_FAILED),  # HEARTBEAT's rate is fixed
-        ("px4", 193, 100_000, M.MAV_RESULT_FAILED),  # EKF_STATUS_REPORT: no PX4 stream
-        ("px4", 32, INF, M.MAV_RESULT_ACCEPTED),  # 1e6 / inf = 0 Hz: stopped
-        # ArduPilot: no ap_message -> DENIED; casts of NaN/inf/out-of-range refused
-        ("ardupilot", NAN, 100_000, M.MAV_RESULT_DENIED),
-        ("ardupilot", 32, NAN, M.MAV_RESULT_DENIED),
-        ("ardupilot", 32, -INF, M.MAV_RESULT_DENIED),
-        ("ardupilot", 70_000, 100_000, M.MAV_RESULT_DENIED),
-        ("ardupilot", -5, 100_000, M.MAV_RESULT_DENIED),
-        ("ardupilot", 32, 3e10, M.MAV_RESULT_DENIED),
-        ("ardupilot", 245, 0, M.MAV_RESULT_FAILED),  # EXTENDED_SYS_STATE: no default rate
+        ("px4", NAN, 100_000, 0, M.MAV_RESULT_FAILED),
+        ("px4", INF, 100_000, 0, M.MAV_RESULT_FAILED),
+        ("px4", 70_000, 100_000, 0, M.MAV_RESULT_FAILED),
+        ("px4", 0, 100_000, 0, M.MAV_RESULT_FAILED),  # HEARTBEAT's rate is fixed
+        ("px4", 193, 100_000, 0, M.MAV_RESULT_FAILED),  # EKF_STATUS_REPORT: no PX4 stream
+        ("px4", 32, INF, 0, M.MAV_RESULT_ACCEPTED),  # 1e6 / inf = 0 Hz: stopped
+        # ArduPilot GCS_MAVLINK::set_message_interval; casts of NaN/inf/out-of-range refused
+        ("ardupilot", NAN, 100_000, 0, M.MAV_RESULT_DENIED),
+        ("ardupilot", 32, NAN, 0, M.MAV_RESULT_DENIED),
+        ("ardupilot", 32, -INF, 0, M.MAV_RESULT_DENIED),
+        ("ardupilot", 70_000, 100_000, 0, M.MAV_RESULT_DENIED),  # no ap_message
+        ("ardupilot", -5, 100_000, 0, M.MAV_RESULT_DENIED),
+        ("ardupilot", 32, 3e10, 0, M.MAV_RESULT_DENIED),
+        ("ardupilot", 32, -5, 0, M.MAV_RESULT_DENIED),  # negative other than -1
+        ("ardupilot", 32, 500, 0, M.MAV_RESULT_DENIED),  # faster than the 400 Hz loop
+        ("ardupilot", 32, 100_000, 1, M.MAV_RESULT_DENIED),  # param3 must be 0
+        ("ardupilot", 245, 0, 0, M.MAV_RESULT_ACCEPTED),  # default of a message in no group: off
     ],
 )
 async def test_invalid_message_intervals_are_refused_and_stream_nothing(
-    autopilot: str, param1: float, param2: float, result: int
+    autopilot: str, param1: float, param2: float, param3: float, result: int
 ) -> None:
     async with fleet(autopilot, speedup=10.0) as mock:
         gcs = Pymav(mock.endpoints[0])
         try:
             await gcs.heartbeat()
-            before = dict(mock.vehicles[0].streams[0].interval_s)
-            assert await gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, param1, param2) == result
-            after = mock.vehicles[0].streams[0].interval_s
+            table = mock.vehicles[0].streams[0]
+            before = dict(table.interval_s)
+            ack = await gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, param1, param2, param3)
+            assert ack == result
             if result != M.MAV_RESULT_ACCEPTED:
-                assert after == before  # nothing changed, nothing streams every tick
+                assert table.interval_s == before  # nothing changed, nothing streams every tick
             else:
-                assert 32 not in after
+                assert int(param1) not in table.interval_s
             if autopilot == "ardupilot" and param1 == 70_000:
                 text = gcs.conn.messages.get("STATUSTEXT")  # sent just before the ACK
                 assert text is not None and text.text == "No ap_message for mavlink id (70000)"
+            if autopilot == "ardupilot" and param2 == 500:
+                text = gcs.conn.messages.get("STATUSTEXT")  # the last of its 2 chunks
+                assert text is not None and text.text == "e SCHED_LOOP_RATE" and text.chunk_seq == 1
             # GET_MESSAGE_INTERVAL (510) with the same id never raises (struct.error)
             gcs.conn.mav.command_long_send(
                 1, 1, M.MAV_CMD_GET_MESSAGE_INTERVAL, 0, param1, *[0] * 6
@@ -203,7 +210,11 @@ async def test_request_message_sends_one_message_on_the_asking_link(
         try:
             await gcs.heartbeat()
             assert await gcs.command(M.MAV_CMD_REQUEST_MESSAGE, ESS) == M.MAV_RESULT_ACCEPTED
-            assert "EXTENDED_SYS_STATE" in gcs.conn.messages  # sent just before the ACK
+            if autopilot == "px4":
+                assert "EXTENDED_SYS_STATE" in gcs.conn.messages  # sent just before the ACK
+            else:  # queued, sent after the ACK
+                assert "EXTENDED_SYS_STATE" not in gcs.conn.messages
+                assert await gcs.recv("EXTENDED_SYS_STATE", 2) is not None
             assert await gcs.command(M.MAV_CMD_REQUEST_MESSAGE, 31_000) == unknown_result
             assert await gcs.command(M.MAV_CMD_REQUEST_MESSAGE, NAN) == unknown_result
             if autopilot == "ardupilot":
@@ -235,11 +246,12 @@ async def test_px4_battery_refills_when_disarmed_ardupilot_reports_unknown_at_bo
             await gcs.heartbeat()
             sysid = M.MAVLINK_MSG_ID_SYS_STATUS
             assert await gcs.command(M.MAV_CMD_REQUEST_MESSAGE, sysid) == M.MAV_RESULT_ACCEPTED
-            first = gcs.conn.messages["SYS_STATUS"]
-            assert ap.vehicles[0].time_boot_s < 3.0 and first.battery_remaining == -1
+            first = await gcs.recv("SYS_STATUS", 2)
+            assert first.battery_remaining == -1 and first.get_header() is not None
+            assert ap.vehicles[0].time_boot_s < 3.0
             await until(lambda: ap.vehicles[0].time_boot_s > 3.2, 5, "battery monitor started")
             assert await gcs.command(M.MAV_CMD_REQUEST_MESSAGE, sysid) == M.MAV_RESULT_ACCEPTED
-            assert gcs.conn.messages["SYS_STATUS"].battery_remaining == 100
+            assert (await gcs.recv("SYS_STATUS", 2)).battery_remaining == 100
             assert ap.vehicles[0].battery_fraction == 1.0
         finally:
             gcs.close()
