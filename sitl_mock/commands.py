@@ -31,6 +31,7 @@ TEMP_REJECTED = M.MAV_RESULT_TEMPORARILY_REJECTED
 AUTOPILOT_COMPONENT = 1
 _REFUSAL_NOTE_S = 0.5
 _FORCE_MAGIC = 21196
+_ACK_SENT = -1  # a command handler that acknowledged on its own
 
 
 def receive(v: Vehicle, frame: bytes, msg: Any, channel: int = 0) -> None:
@@ -40,6 +41,8 @@ def receive(v: Vehicle, frame: bytes, msg: Any, channel: int = 0) -> None:
         if reason is not None:
             _refuse(v, reason, frame)
             return
+    if v.rebooting:
+        return
     if msg is None:
         try:
             msg = v._parser.decode(bytearray(frame))
@@ -132,7 +135,8 @@ def _on_command(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
         p += [msg.param5, msg.param6, msg.param7]
     handler = COMMANDS.get(msg.command)
     result = UNSUPPORTED if handler is None else handler(v, p, src, t_s)
-    _ack(v, msg.command, result, src)
+    if result != _ACK_SENT:
+        _ack(v, msg.command, result, src)
 
 
 def _on_mission(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
@@ -302,6 +306,21 @@ def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: 
     return ACCEPTED
 
 
+def _cmd_reboot(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, param1 = 1 (reboot the autopilot; other actions are
+    not modelled: UNSUPPORTED). Refused while armed: ArduPilot FAILED unless forced with
+    param6 (y) = 20190226 (``GCS_MAVLINK::handle_preflight_reboot``); PX4 DENIED. The ACK goes
+    out first (ArduPilot: "send ack before we reboot")."""
+    if p[0] != 1:
+        return UNSUPPORTED
+    forced = v.flavour.reboot_force_magic is not None and p[5] == v.flavour.reboot_force_magic
+    if v.armed and not forced:
+        return v.flavour.reboot_denied
+    _ack(v, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, ACCEPTED, src)
+    v.reboot(t_s)
+    return _ACK_SENT
+
+
 def _cmd_capabilities(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
     v.reply(v.telemetry.autopilot_version())
     return ACCEPTED
@@ -368,6 +387,7 @@ COMMANDS: dict[int, Callable[[Vehicle, list[float], tuple[int, int], float], int
     M.MAV_CMD_GET_MESSAGE_INTERVAL: _cmd_get_interval,
     M.MAV_CMD_REQUEST_MESSAGE: _cmd_request_message,
     M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _cmd_capabilities,
+    M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: _cmd_reboot,
     M.MAV_CMD_DO_CHANGE_SPEED: _cmd_change_speed,
     M.MAV_CMD_DO_SET_MISSION_CURRENT: _cmd_set_current,
 }

@@ -84,6 +84,8 @@ class Flavour:
     battery_unknown_s: float  # SYS_STATUS battery_remaining is -1 until then (simulated s)
     battery_refills_disarmed: bool  # PX4 SIH battery simulator recharges while disarmed
     landed_disarm_text: str  # STATUSTEXT of the auto-disarm after landing
+    reboot_denied: int  # result of a reboot request while armed
+    reboot_force_magic: float | None  # param6 that forces a reboot while armed
     params: dict[str, float] = field(default_factory=dict)
     int_params: frozenset[str] = frozenset()
 
@@ -171,6 +173,8 @@ PX4 = Flavour(
     battery_refills_disarmed=True,
     # measured on PX4 SITL SIH (issue 12); commander's auto-disarm after COM_DISARM_LAND
     landed_disarm_text="Disarmed by landing",
+    reboot_denied=mavlink.MAV_RESULT_DENIED,  # commander refuses to reboot while armed
+    reboot_force_magic=None,
     params={
         "MAV_SYS_ID": 1,
         "MIS_TAKEOFF_ALT": 2.5,
@@ -261,6 +265,8 @@ ARDUPILOT = Flavour(
     battery_unknown_s=3.0,
     battery_refills_disarmed=False,
     landed_disarm_text="Disarmed (landed)",  # the mock's wording, not ArduPilot's
+    reboot_denied=mavlink.MAV_RESULT_FAILED,  # GCS_MAVLINK::handle_preflight_reboot
+    reboot_force_magic=20190226,
     params={
         "MAV_SYSID": 1,
         "WPNAV_SPEED": 500.0,

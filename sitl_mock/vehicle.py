@@ -34,6 +34,8 @@ from sitl_mock.telemetry import Telemetry
 from swarmctl.grid import Cell
 
 _MIN_LIMIT, _MAX_LIMIT = 0.01, 1000.0  # kinematic limits the model accepts (SI units)
+#: simulated seconds a rebooting vehicle is silent (the mock's choice: a SITL process restart)
+REBOOT_S = 2.0
 
 
 @dataclass
@@ -87,6 +89,8 @@ class Vehicle:
         self._routes: dict[int, set[int]] = {}  # system id -> links it was seen on
         self._requested: list[tuple[int, int]] = []  # (link, msg id) asked for once
         self._text_id = 0  # id of the last chunked STATUSTEXT
+        self._boot_t0 = 0.0  # fleet time of the last boot (time_boot_ms counts from it)
+        self._booting_until = -math.inf
         self._packers: dict[int, Packer] = {}
         self._guard = SigningGuard(env.signing_key) if env.signing_key is not None else None
         self._parser = M.MAVLink(None)
@@ -403,6 +407,31 @@ class Vehicle:
             self._enter(mode)
         return ACCEPTED
 
+    @property
+    def rebooting(self) -> bool:
+        return self.env.clock() < self._booting_until
+
+    def reboot(self, t_s: float) -> None:
+        """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: silent for ``REBOOT_S``, then a fresh boot: the
+        clock (time_boot_ms) from 0, boot mode, every link's stream rates back to their
+        defaults (ArduPilot: 0 Hz until asked again), the EKF aligning again, home announced
+        again; parameters and the stored mission are kept, as in the autopilots' storage."""
+        self._log("reboot")
+        self._booting_until = t_s + REBOOT_S
+        self._boot_t0 = self._booting_until
+        self.time_boot_s = 0.0
+        self.armed = False  # a forced reboot in the air drops the vehicle
+        self._taking_off = False
+        self.mode = self.flavour.mode(self.flavour.boot_mode)
+        self._target = None
+        self._sp = None
+        self._sp_t = -math.inf
+        self._home_announced = False
+        self._routes.clear()
+        self._requested.clear()
+        for table in self.streams:
+            table.reset(self._booting_until)
+
     def _disarm(self, why: str) -> None:
         self.armed = False
         self._taking_off = False
@@ -416,7 +445,9 @@ class Vehicle:
     ) -> list[tuple[int | None, Any]]:
         """Advance to simulated time ``t_s``; returns the telemetry due as (link, message)
         pairs, link None = every link (sent by the caller so the fleet can count them)."""
-        self.time_boot_s = t_s
+        if t_s < self._booting_until:  # rebooting: silent, deaf, on the ground
+            return []
+        self.time_boot_s = t_s - self._boot_t0
         self.mission.tick(t_s)
         if dt > 0:
             failsafes.apply(self, t_s, dt)

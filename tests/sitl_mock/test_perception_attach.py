@@ -236,7 +236,7 @@ def test_cli_bad_flag_is_one_line_exit_2(tmp_path):
 async def test_attach_asks_ardupilot_for_positions_and_asks_again_after_a_reboot(tmp_path):
     """Against the ArduPilot mock's second link (it streams nothing unasked there): attach asks
     with SET_MESSAGE_INTERVAL, publishes perception, the mock routes it to the controller's
-    link; after the link's rates are reset (an autopilot reboot) attach asks again."""
+    link; after the controller reboots the autopilot (rates back to 0 Hz) attach asks again."""
     from sitl_mock import MockConfig, MockFleet
     from tests.sitl_mock.clients import Pymav, until
 
@@ -259,7 +259,8 @@ async def test_attach_asks_ardupilot_for_positions_and_asks_again_after_a_reboot
                 )
                 assert scan is not None and scan.get_srcSystem() == 1
                 assert tracked.asks == 1 and tracked.fallbacks == 0
-                mock.vehicles[0].streams[1].reset(mock.clock())  # rebooted: back to 0 Hz
+                reboot = mavutil.mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN
+                assert await controller.command(reboot, 1) == 0  # every link back to 0 Hz
                 sent = tracked.scans_sent
                 await until(lambda: tracked.asks >= 2, 6, "asked again")
                 await until(lambda: tracked.scans_sent > sent + 5, 6, "perception resumed")

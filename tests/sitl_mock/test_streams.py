@@ -300,3 +300,34 @@ async def test_second_link_messages_reach_the_first_like_autopilot_routing() -> 
         finally:
             gcs.close()
             companion.close()
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+async def test_reboot_restarts_the_clock_and_the_streams_so_clients_must_ask_again(
+    autopilot: str,
+) -> None:
+    async with fleet(autopilot, speedup=5.0, ekf_align_s=0.5) as mock:
+        v = mock.vehicles[0]
+        gcs = Pymav(mock.endpoints[0])
+        try:
+            await gcs.heartbeat()
+            await gcs.ask_all({LPN: 5.0})
+            assert await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+            refused = M.MAV_RESULT_DENIED if autopilot == "px4" else M.MAV_RESULT_FAILED
+            assert await gcs.command(M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == refused
+            assert await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0) == 0
+            await until(lambda: v.time_boot_s > 4.0, 3, "4 s after boot")
+            before = v.time_boot_s
+            assert await gcs.command(M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1) == 0
+            _drain(gcs)
+            assert not (await _collect(gcs, 0.3))  # 2 s simulated of silence
+            hb = await gcs.recv("HEARTBEAT", 2)
+            assert hb is not None and v.time_boot_s < 2.0 < before
+            got = await _collect(gcs, 0.6)
+            if autopilot == "ardupilot":  # back to 0 Hz: the client must ask again
+                assert "LOCAL_POSITION_NED" not in got
+                await gcs.ask_all({LPN: 5.0})
+                got = await _collect(gcs, 0.6)
+            assert got["LOCAL_POSITION_NED"][0].time_boot_ms < 4000  # the new clock
+        finally:
+            gcs.close()
