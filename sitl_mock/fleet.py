@@ -69,6 +69,7 @@ class MockFleet:
         self._task: asyncio.Task[None] | None = None
         self._log_file: IO[str] | None = None
         self._network = parse_network(config.network) if config.network else None
+        self._link_count = 1 if config.gcs_base_port is None else 2
         self.vehicles: list[Vehicle] = self._build_vehicles()
         self._by_sysid = {v.sysid: v for v in self.vehicles}
         self.endpoints: list[str] = []
@@ -109,7 +110,7 @@ class MockFleet:
             **env_kw,
             ekf_align_s=cfg.ekf_align_s,
             heartbeat_hz=cfg.heartbeat_hz,
-            links=1 if cfg.gcs_base_port is None else 2,
+            links=self._link_count,
             signing_key=cfg.signing_key,
             clock=self.clock,
             log=self.log,
@@ -175,6 +176,8 @@ class MockFleet:
             vehicles=len(self.vehicles),
             autopilot=self.flavour.name,
             endpoints=self.endpoints,
+            gcs_endpoints=self.gcs_endpoints,
+            link_modes=[name for name, _ in self.flavour.streams.link_modes[: self._link_count]],
             speedup=self.speedup,
         )
         self._task = asyncio.create_task(self._run(), name="sitl_mock tick")

@@ -178,10 +178,6 @@ class StreamTable:
     def __post_init__(self) -> None:
         self.reset(0.0)
 
-    @property
-    def mode(self) -> str:
-        return self.policy.link_modes[min(self.link, len(self.policy.link_modes) - 1)][0]
-
     def defaults(self) -> dict[int, float]:
         return self.policy.link_modes[min(self.link, len(self.policy.link_modes) - 1)][1]
 
