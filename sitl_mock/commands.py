@@ -31,6 +31,7 @@ TEMP_REJECTED = M.MAV_RESULT_TEMPORARILY_REJECTED
 AUTOPILOT_COMPONENT = 1
 _REFUSAL_NOTE_S = 0.5
 _FORCE_MAGIC = 21196
+_ACK_SENT = -1  # a command handler that acknowledged on its own
 
 
 def receive(v: Vehicle, frame: bytes, msg: Any, channel: int = 0) -> None:
@@ -40,6 +41,8 @@ def receive(v: Vehicle, frame: bytes, msg: Any, channel: int = 0) -> None:
         if reason is not None:
             _refuse(v, reason, frame)
             return
+    if v.rebooting:
+        return
     if msg is None:
         try:
             msg = v._parser.decode(bytearray(frame))
@@ -132,7 +135,8 @@ def _on_command(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
         p += [msg.param5, msg.param6, msg.param7]
     handler = COMMANDS.get(msg.command)
     result = UNSUPPORTED if handler is None else handler(v, p, src, t_s)
-    _ack(v, msg.command, result, src)
+    if result != _ACK_SENT:
+        _ack(v, msg.command, result, src)
 
 
 def _on_mission(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
@@ -264,36 +268,57 @@ def _cmd_mission_start(v: Vehicle, p: list[float], src: tuple[int, int], t_s: fl
 
 
 def _cmd_message_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    result, text = v.streams[v._reply_channel].set_message_interval(p[0], p[1], t_s)
-    if text:
-        v.reply(M.MAVLink_statustext_message(M.MAV_SEVERITY_INFO, text.encode(), 0, 0))
+    table = v.streams[v._reply_channel]
+    result, text = table.set_message_interval(p[0], p[1], p[2], t_s)
+    if text:  # GCS_SEND_TEXT: to every link
+        v.statustext(M.MAV_SEVERITY_INFO, text)
     return result
 
 
 def _cmd_get_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    msg_id = _int(p[0])
-    if not 0 <= msg_id <= 0xFFFF:
-        return DENIED
-    v.reply(
-        M.MAVLink_message_interval_message(msg_id, v.streams[v._reply_channel].interval_us(msg_id))
-    )
-    return ACCEPTED
+    result, msg_id, interval_us = v.streams[v._reply_channel].get_message_interval(p[0])
+    v.reply(M.MAVLink_message_interval_message(msg_id, interval_us))
+    return result
 
 
 def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    """MAV_CMD_REQUEST_MESSAGE: one message now, on this link. Unknown ids are refused
-    (PX4 ``handle_request_message_command``: DENIED; ArduPilot
-    ``handle_command_request_message``: FAILED when there is no ``ap_message``)."""
-    msg_id = _int(p[0])
+    """MAV_CMD_REQUEST_MESSAGE: one message on this link. PX4 sends it before the ACK and
+    DENIES an id it has no stream for (``handle_request_message_command``); ArduPilot queues it
+    after the ACK and FAILS an id without an ``ap_message`` (``handle_command_request_message``,
+    which also answers MESSAGE_INTERVAL as GET_MESSAGE_INTERVAL of param2)."""
     policy = v.flavour.streams
-    refused = FAILED if policy.groups is not None else DENIED
-    if not math.isfinite(p[0]) or not policy.known(msg_id) and msg_id != M.MAVLINK_MSG_ID_HEARTBEAT:
+    deferred = policy.groups is not None
+    refused = FAILED if deferred else DENIED
+    if not math.isfinite(p[0]):
         return refused
+    msg_id = int(p[0])
+    if deferred and msg_id == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
+        return _cmd_get_interval(v, p[1:], src, t_s)
+    if not policy.known(msg_id) and msg_id != M.MAVLINK_MSG_ID_HEARTBEAT:
+        return refused
+    if deferred:
+        v._requested.append((v._reply_channel, msg_id))
+        return ACCEPTED
     msg = v.telemetry.build(msg_id)
     if msg is None:
         return refused
     v.reply(msg)
     return ACCEPTED
+
+
+def _cmd_reboot(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+    """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, param1 = 1 (reboot the autopilot; other actions are
+    not modelled: UNSUPPORTED). Refused while armed: ArduPilot FAILED unless forced with
+    param6 (y) = 20190226 (``GCS_MAVLINK::handle_preflight_reboot``); PX4 DENIED. The ACK goes
+    out first (ArduPilot: "send ack before we reboot")."""
+    if p[0] != 1:
+        return UNSUPPORTED
+    forced = v.flavour.reboot_force_magic is not None and p[5] == v.flavour.reboot_force_magic
+    if v.armed and not forced:
+        return v.flavour.reboot_denied
+    _ack(v, M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, ACCEPTED, src)
+    v.reboot(t_s)
+    return _ACK_SENT
 
 
 def _cmd_capabilities(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
@@ -362,6 +387,7 @@ COMMANDS: dict[int, Callable[[Vehicle, list[float], tuple[int, int], float], int
     M.MAV_CMD_GET_MESSAGE_INTERVAL: _cmd_get_interval,
     M.MAV_CMD_REQUEST_MESSAGE: _cmd_request_message,
     M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _cmd_capabilities,
+    M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: _cmd_reboot,
     M.MAV_CMD_DO_CHANGE_SPEED: _cmd_change_speed,
     M.MAV_CMD_DO_SET_MISSION_CURRENT: _cmd_set_current,
 }
