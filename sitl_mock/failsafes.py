@@ -3,7 +3,7 @@
 Offboard loss (PX4: hold; ArduPilot: velocity to zero, position kept), battery drain and the
 flavour's battery levels with their actions, a depleted battery in the air (out of the mission),
 auto-disarm on the ground (after landing, or without takeoff), and PX4 SIH's battery that
-recharges while disarmed (at the rate it drains).
+is full again as soon as it is disarmed (BatterySimulator::Run).
 """
 
 from __future__ import annotations
