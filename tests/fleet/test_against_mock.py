@@ -142,3 +142,45 @@ async def test_signed_fleet_flies_a_signing_mock_and_unsigned_commands_are_refus
             v = unsigned.vehicles["u0"]  # it hears the signed vehicle, which ignores us
             with pytest.raises(CommandError, match="arm: no COMMAND_ACK"):
                 await v.arm()
+
+
+async def test_the_controller_asks_again_after_an_autopilot_reboot():
+    """An ArduPilot reboot resets every stream rate to 0 (the mock models it, as
+    GCS_MAVLINK::handle_preflight_reboot and the MAVn_* defaults do): the vehicle sees its
+    position stop, asks again, and the position comes back."""
+    async with MockFleet(
+        MockConfig(count=1, autopilot="ardupilot", speedup=SPEEDUP, base_port=0, ekf_align_s=0)
+    ) as mock:
+        specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
+        config = FleetConfig(
+            discover_timeout_s=5.0,
+            vehicle=VehicleConfig(
+                setpoint_rate_hz=20.0 * SPEEDUP,
+                heartbeat_timeout_s=3.0 / SPEEDUP,
+                stream_stale_s=3.0 / SPEEDUP,
+                stream_check_s=0.5 / SPEEDUP,
+                time_scale=SPEEDUP,
+            ),
+        )
+        async with Fleet(specs, CELL_M, config=config) as fleet:
+            v = fleet.vehicles["u0"]
+            await v.wait_ready(10.0)
+            asks = {s.request.name: s.asks for s in v.streams.status.values()}
+            assert all(n == 1 for n in asks.values()), asks
+            await v.command(246, 1)  # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: reboot the autopilot
+            booted = v.time_boot_s
+
+            def back() -> bool:
+                status = v.streams.status.values()
+                return (
+                    v.time_boot_s is not None
+                    and v.time_boot_s < booted
+                    and all(s.asks >= 2 for s in status)
+                    and not v.streams.missing()
+                )
+
+            for _ in range(200):  # bounded: 10 s
+                if back():
+                    break
+                await asyncio.sleep(0.05)
+            assert back(), {s.request.name: (s.asks, s.result) for s in v.streams.status.values()}
