@@ -429,7 +429,8 @@ def generate(kind: str, seed: int, **params: object) -> np.ndarray:
             f"unknown {kind} parameter {unknown[0]!r} (valid: {', '.join(param_names(kind))})"
         )
     p = params_cls(**params)
-    _require_size(p.rows, p.cols)  # every kind has its size; checked before any allocation
+    if hasattr(p, "cols"):  # the tunnel suite's kinds; the others check their size themselves
+        _require_size(p.rows, p.cols)
     blocked = build(p, np.random.default_rng(seed))
     blocked[0, :] = blocked[-1, :] = True
     blocked[:, 0] = blocked[:, -1] = True
