@@ -70,6 +70,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(docs/sitl.md); --speedup runs them faster than real time",
     )
     parser.add_argument(
+        "--qtables",
+        type=Path,
+        metavar="F.npz",
+        default=None,
+        help="the learners start from these Q-tables (a file, or a directory from swarmctl "
+        "train: <mission name>.npz in it), instead of the mission's planner.qtable_in",
+    )
+    parser.add_argument(
         "--ready-timeout-s",
         type=float,
         default=None,
@@ -89,6 +97,8 @@ def run(args: argparse.Namespace) -> int:
         if value is not None and not value > 0:
             raise UserError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
     sitl = parse_sitl(args.sitl) if args.sitl is not None else None
+    if args.qtables is not None and not args.qtables.exists():
+        raise UserError(f"--qtables: {args.qtables}: no such file or directory")
     options = FlyOptions(
         mission_path=args.mission,
         speedup=args.speedup,
@@ -101,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
         ready_timeout_s=args.ready_timeout_s,
         mock_faults=args.mock_faults,
         sitl=sitl,
+        qtables=args.qtables,
         out=sys.stdout,
     )
     return asyncio.run(fly(options))

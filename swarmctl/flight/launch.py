@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ async def fly(options: FlyOptions) -> int:
     """Load the mission, start or connect the fleet, fly, land, report. Returns the exit code."""
     from swarmctl.mission import load_mission
 
-    mission = load_mission(options.mission_path)
+    mission = _with_qtables(load_mission(options.mission_path), options.qtables)
     external = mission_is_external(mission)
     speedup = options.speedup or (1.0 if external else options.default_mock_speedup)
     signing = _signing(mission)
@@ -69,6 +70,18 @@ async def fly(options: FlyOptions) -> int:
     finally:
         events.close()
         tlog.close()
+
+
+def _with_qtables(mission: Any, qtables: Path | None) -> Any:
+    """``--qtables``: the learners start from these tables (as ``bench --qtables``)."""
+    if qtables is None:
+        return mission
+    path = qtables / f"{mission.name}.npz" if qtables.is_dir() else qtables
+    if not path.is_file():
+        raise UserError(f"--qtables: no {path.name} in {qtables} for mission {mission.name}")
+    return dataclasses.replace(
+        mission, planner=dataclasses.replace(mission.planner, qtable_in=path)
+    )
 
 
 def mission_is_external(mission: Any) -> bool:

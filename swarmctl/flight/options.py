@@ -46,6 +46,8 @@ class FlyOptions:
     feed_forward_taper_m: float = DEFAULT_TAPER_M
     #: start one real SITL instance per fleet entry (swarmctl.flight.sitl)
     sitl: SitlSpec | None = None
+    #: Q-tables the learners start from (file, or a directory of <mission name>.npz)
+    qtables: Path | None = None
     out: TextIO | None = None
     tty: bool | None = None
 

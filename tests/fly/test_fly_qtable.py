@@ -76,3 +76,38 @@ def test_an_unwritable_qtable_out_is_a_one_line_error(tmp_path, quickstart_copy,
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.qtable_out" in err[0] and "missing-dir" in err[0]
+
+
+@pytest.mark.slow
+def test_fly_qtables_flag_starts_from_tables_trained_by_bench(tmp_path, quickstart_copy):
+    """``fly --qtables`` is ``bench --qtables``: the flight decides what bench decides from the
+    same tables (here written by a bench run, as ``swarmctl train`` writes them)."""
+    quickstart_copy(name="q")
+    trained = _variant(tmp_path, "t", "planner: {algorithm: gwo-iql, seed: 0, qtable_out: t.npz}")
+    run_mission(load_mission(trained), stop_when="victims")
+    plain = _variant(tmp_path, "plain", "planner: {algorithm: gwo-iql, seed: 0, qtable_out: c.npz}")
+    logs = tmp_path / "logs"
+    args = ["fly", str(plain), "--qtables", str(tmp_path / "t.npz")]
+    assert main([*args, "--logs", str(logs), "--no-live"]) == 0
+    (flight,) = list(logs.iterdir())
+    loaded = _variant(
+        tmp_path, "loaded", "planner: {algorithm: gwo-iql, seed: 0, qtable_in: t.npz}"
+    )
+    expected = run_mission(load_mission(loaded), stop_when="victims", keep_trace=True).trace
+    assert _decisions(flight) == [(s, a, tuple(f), tuple(t)) for s, a, f, t in expected]
+    # it went on from the given tables: the saved step counts continue from them
+    _, before = load_tables(tmp_path / "t.npz")
+    _, after = load_tables(tmp_path / "c.npz")
+    for agent, n in before.items():
+        assert after[agent] == n + sum(1 for d in _decisions(flight) if d[1] == agent)
+
+
+def test_fly_qtables_that_do_not_exist_are_a_one_line_error(tmp_path, capsys):
+    from tests.fly.conftest import MISSIONS
+
+    code = main(["fly", str(MISSIONS / "quickstart.yaml"), "--qtables", str(tmp_path / "x.npz")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        f"swarmctl fly: error: --qtables: {tmp_path / 'x.npz'}: no such file or directory"
+    ]
