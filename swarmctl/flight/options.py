@@ -65,6 +65,7 @@ class LoopTiming:
         heartbeat_timeout_s: link-loss threshold (3 s of vehicle time).
         setup_timeout_s: longest any preflight stage (ready, arm, takeoff) may take.
         land_timeout_s: longest a landing may take to touch down, and then to disarm.
+        takeoff_timeout_s: longest a takeoff may take to settle at the mission's altitude.
         stream_stale_s: a requested telemetry message unheard this long is asked for again.
     """
 
@@ -76,6 +77,7 @@ class LoopTiming:
     heartbeat_timeout_s: float
     setup_timeout_s: float
     land_timeout_s: float
+    takeoff_timeout_s: float
     stream_stale_s: float
 
     @classmethod
@@ -97,5 +99,6 @@ class LoopTiming:
             heartbeat_timeout_s=max(floor, 3.0 / speedup),
             setup_timeout_s=setup_timeout_s,
             land_timeout_s=max(2.0, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
+            takeoff_timeout_s=max(floor, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
             stream_stale_s=max(floor, 3.0 / speedup),
         )

@@ -102,7 +102,7 @@ class Preflight:
             await v.takeoff(alt)
             self._set_state(u, "takeoff")
             if not await v.wait_altitude(
-                alt, TAKEOFF_TOLERANCE_M, self.timing.setup_timeout_s, TAKEOFF_SETTLE_S
+                alt, TAKEOFF_TOLERANCE_M, self.timing.takeoff_timeout_s, TAKEOFF_SETTLE_S
             ):
                 raise MissionAborted(
                     f"{u.id}: did not settle at {alt:g} m after takeoff "

@@ -4,7 +4,10 @@ docs/sitl_mock.md: ``link_cut``, ``packet_loss``, ``latency``).
 
 The embedded mock shapes its own links; a real autopilot does not, so ``swarmctl fly --sitl
 ... --mock-faults FILE`` puts this relay where the radio would be. Fault times are the
-instance's simulated seconds since it was started (wall seconds x speedup), as in the mock.
+instance's own clock (``time_boot_ms`` of what it sends, read in passing), as in the mock:
+a SITL run faster than real time falls behind its speedup on a loaded machine, so wall time x
+speedup would cut the link at the wrong moment of the flight. Until the first timestamp,
+wall seconds x speedup since the relay started stand in.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import math
 import time
 from collections.abc import Sequence
 from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_mock.faults import LinkShaper
 
@@ -29,11 +34,25 @@ class _Schedule:
     def __init__(self, faults: Sequence[Any], sysid: int, speedup: float, seed: int) -> None:
         self.faults = list(faults)
         self.speedup = speedup
+        self.sysid = sysid
         self.t0 = time.monotonic()
         self.shaper = LinkShaper(sysid, seed, speedup)
+        self._parser = mavlink.MAVLink(None)
+        self._parser.robust_parsing = True
+        self._vehicle_s: float | None = None
+
+    def _clock(self, data: bytes) -> None:
+        for msg in self._parser.parse_buffer(data) or ():
+            stamp = getattr(msg, "time_boot_ms", None)
+            if stamp is not None and msg.get_srcSystem() == self.sysid:
+                self._vehicle_s = stamp / 1000.0
 
     def shape(self, direction: str, data: bytes) -> list[tuple[float, bytes]]:
-        t_sim = (time.monotonic() - self.t0) * self.speedup
+        if direction == "out":
+            self._clock(data)
+        t_sim = self._vehicle_s
+        if t_sim is None:
+            t_sim = (time.monotonic() - self.t0) * self.speedup
         self.shaper.active = [
             f
             for f in self.faults
