@@ -13,7 +13,6 @@ wall seconds x speedup since the relay started stand in.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import math
 import time
 from collections.abc import Sequence
@@ -22,6 +21,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_mock.faults import LinkShaper
+from sitl_mock.ports import free_udp_port
 
 #: seconds between attempts to reach an instance that is not listening yet (ArduPilot opens
 #: SERIAL0 only once it has booted)
@@ -139,8 +139,7 @@ class UdpRadio:
 
     async def start(self) -> None:
         loop = asyncio.get_running_loop()
-        with _port_reserved() as port:
-            self.port = port
+        self.port = free_udp_port()
         self._vehicle_side, _ = await loop.create_datagram_endpoint(
             lambda: _Datagrams(self._from_vehicle), local_addr=("127.0.0.1", self.listen_port)
         )
@@ -174,15 +173,6 @@ class _Datagrams(asyncio.DatagramProtocol):
 
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
         self.on_datagram(data, addr)
-
-
-@contextlib.contextmanager
-def _port_reserved() -> Any:
-    import socket
-
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        yield s.getsockname()[1]
 
 
 def make_schedule(faults: Sequence[Any], sysid: int, speedup: float, seed: int) -> _Schedule:

@@ -5,22 +5,16 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import socket
 
 import pytest
 
 from sitl_mock import MockConfig, MockFleet
+from sitl_mock.ports import free_udp_port
 from swarmctl.fleet import Fleet, FleetConfig, Vehicle, VehicleConfig, VehicleSpec
 
 SPEEDUP = 5.0
 CELL_M = 2.0  # the mock's cell size in open space
 ALT_M = 2.0
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextlib.asynccontextmanager
@@ -60,7 +54,7 @@ async def _sortie(v: Vehicle, start: tuple[int, int]) -> None:
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 @pytest.mark.parametrize("shared", [False, True], ids=["per-vehicle", "network"])
 async def test_fleet_flies_the_mock(autopilot, shared):
-    network = f"udp:127.0.0.1:{_free_udp_port()}" if shared else None
+    network = f"udp:127.0.0.1:{free_udp_port()}" if shared else None
     mock_cfg = MockConfig(
         count=2, autopilot=autopilot, speedup=SPEEDUP, base_port=0, network=network
     )

@@ -9,17 +9,12 @@ import socket
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl_mock.ports import free_udp_port
 from swarmctl.errors import UserError
 from swarmctl.fleet import Fleet, FleetConfig, VehicleSpec
 from tests.fleet.peer import PeerAutopilot, PeerConfig
 
 FAST = FleetConfig(discover_timeout_s=1.0, settle_s=0.3)
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextlib.asynccontextmanager
@@ -32,7 +27,7 @@ async def _peers(port: int, configs: list[PeerConfig]):
 
 
 async def test_shared_network_assigns_by_sysid_order_and_binds_explicit_sysids():
-    port = _free_udp_port()
+    port = free_udp_port()
     specs = [
         VehicleSpec("a", (0, 0)),
         VehicleSpec("b", (0, 1), sysid=2),
@@ -50,7 +45,7 @@ async def test_shared_network_assigns_by_sysid_order_and_binds_explicit_sysids()
 
 async def test_per_vehicle_endpoints_each_with_sysid_one():
     """SITL instances all boot as system 1, one endpoint each."""
-    ports = [_free_udp_port() for _ in range(2)]
+    ports = [free_udp_port() for _ in range(2)]
     specs = [
         VehicleSpec(f"u{i}", (0, i), connect=f"udpin:127.0.0.1:{p}") for i, p in enumerate(ports)
     ]
@@ -65,7 +60,7 @@ async def test_per_vehicle_endpoints_each_with_sysid_one():
 
 
 async def test_no_heartbeat_names_the_endpoint():
-    port = _free_udp_port()
+    port = free_udp_port()
     text = f"udpin:127.0.0.1:{port}"
     with pytest.raises(UserError, match=f"no MAVLink heartbeat on {text} within 1 s"):
         async with Fleet([VehicleSpec("a", (0, 0))], 1.0, network=text, config=FAST):
@@ -73,7 +68,7 @@ async def test_no_heartbeat_names_the_endpoint():
 
 
 async def test_only_a_gcs_on_the_endpoint_is_reported():
-    port = _free_udp_port()
+    port = free_udp_port()
     text = f"udpin:127.0.0.1:{port}"
 
     async def gcs():
@@ -94,7 +89,7 @@ async def test_only_a_gcs_on_the_endpoint_is_reported():
 
 
 async def test_fleet_size_mismatch_names_expected_and_found_sysids():
-    port = _free_udp_port()
+    port = free_udp_port()
     text = f"udpin:127.0.0.1:{port}"
     specs = [VehicleSpec("a", (0, 0)), VehicleSpec("b", (0, 1), sysid=9), VehicleSpec("c", (1, 1))]
     async with _peers(port, [PeerConfig(sysid=1), PeerConfig(sysid=3)]):
@@ -106,7 +101,7 @@ async def test_fleet_size_mismatch_names_expected_and_found_sysids():
 
 
 async def test_extra_vehicle_on_the_network_is_a_mismatch():
-    port = _free_udp_port()
+    port = free_udp_port()
     text = f"udpin:127.0.0.1:{port}"
     async with _peers(port, [PeerConfig(sysid=1), PeerConfig(sysid=2)]):
         with pytest.raises(UserError, match="expects 1 vehicle.*found 2"):
@@ -115,7 +110,7 @@ async def test_extra_vehicle_on_the_network_is_a_mismatch():
 
 
 async def test_unsupported_autopilot_is_named():
-    port = _free_udp_port()
+    port = free_udp_port()
     text = f"udpin:127.0.0.1:{port}"
     async with _peers(port, [PeerConfig(sysid=1, autopilot=0)]):
         with pytest.raises(UserError, match="system 1 has autopilot type 0"):

@@ -9,6 +9,7 @@ import time
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from sitl_mock.ports import free_tcp_port
 from swarmctl.fleet import Link, LinkConfig
 from swarmctl.records import TlogWriter
 
@@ -171,9 +172,9 @@ async def test_tcp_server_frames_a_byte_stream_from_several_clients():
 
 
 async def test_tcp_client_retries_until_the_server_appears():
-    with socket.socket() as probe:  # a free port nobody listens on yet
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
+    # a free port nobody listens on yet, outside the ephemeral range when tests run in parallel
+    # (a client backing off against an ephemeral port can connect to itself)
+    port = free_tcp_port()
     heard: list = []
 
     async def serve(reader, writer):

@@ -8,6 +8,7 @@ import time
 
 from pymavlink import mavutil
 
+from sitl_mock.ports import free_udp_port
 from swarmctl import flightlog, rebroadcast
 
 #: 12.5 s of log in 1.25 s: slow enough that a busy machine's listener thread keeps up
@@ -19,12 +20,6 @@ def _listener(port: int):
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}")
     conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
     return conn
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _drain(conn, expected: int, timeout_s: float) -> list[tuple[int, int, str, int]]:
@@ -39,7 +34,7 @@ def _drain(conn, expected: int, timeout_s: float) -> list[tuple[int, int, str, i
 
 
 async def test_listener_receives_vehicle_packets_in_order(shared_flight):
-    port = _free_udp_port()
+    port = free_udp_port()
     conn = _listener(port)
     try:
         flight = flightlog.load_flight(shared_flight.folder)
@@ -67,7 +62,7 @@ async def test_listener_receives_vehicle_packets_in_order(shared_flight):
 
 
 def test_cli_rebroadcast_prints_progress_and_ends(shared_flight, replay_cli):
-    port = _free_udp_port()
+    port = free_udp_port()
     conn = _listener(port)
     try:
         code, out, err = replay_cli(

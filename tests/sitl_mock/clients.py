@@ -44,6 +44,8 @@ class Pymav:
     """A pymavlink GCS on one endpoint, driven from a thread so the mock's loop keeps running."""
 
     def __init__(self, endpoint: str, **kw: Any) -> None:
+        # the dialect named, not mavutil's global choice (another test may have switched it)
+        kw.setdefault("dialect", "ardupilotmega")
         self.conn = mavutil.mavlink_connection(endpoint, source_system=255, **kw)
 
     async def heartbeat(self, timeout_s: float = 5.0) -> Any:

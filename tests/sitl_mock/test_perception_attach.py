@@ -21,6 +21,7 @@ from pymavlink import mavutil  # noqa: E402
 
 from sitl_mock.attach import Attachment, parse_flag_endpoint, parse_sysids  # noqa: E402
 from sitl_mock.perception import PerceptionConfig  # noqa: E402
+from sitl_mock.ports import free_udp_port
 from swarmctl.errors import UserError  # noqa: E402
 from swarmctl.fleet.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.mission import load_mission  # noqa: E402
@@ -46,12 +47,6 @@ def _mission_file(tmp_path: Path) -> Path:
     path = tmp_path / "attach.yaml"
     path.write_text(MISSION, encoding="utf-8")
     return path
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class _Autopilot:
@@ -96,7 +91,7 @@ class _Autopilot:
 
 
 async def test_attach_publishes_perception_as_component_191_at_the_vehicle_clock_rate(tmp_path):
-    port = _free_udp_port()
+    port = free_udp_port()
     mission = load_mission(_mission_file(tmp_path))
     found: list[str] = []
     attachment = Attachment(
@@ -130,7 +125,7 @@ async def test_attach_publishes_perception_as_component_191_at_the_vehicle_clock
 
 
 async def test_attach_stops_publishing_when_the_vehicle_reports_emergency(tmp_path):
-    port = _free_udp_port()
+    port = free_udp_port()
     mission = load_mission(_mission_file(tmp_path))
     async with Attachment(
         [parse_endpoint(f"udpin:127.0.0.1:{port}")], mission, on_found=lambda _: None
@@ -148,7 +143,7 @@ async def test_attach_stops_publishing_when_the_vehicle_reports_emergency(tmp_pa
 
 
 async def test_attach_forwards_both_ways_and_injects_perception(tmp_path):
-    vehicle_port, controller_port = _free_udp_port(), _free_udp_port()
+    vehicle_port, controller_port = free_udp_port(), free_udp_port()
     mission = load_mission(_mission_file(tmp_path))
     controller = mavutil.mavlink_connection(
         f"udpin:127.0.0.1:{controller_port}",
@@ -270,7 +265,7 @@ async def test_attach_asks_ardupilot_for_positions_and_asks_again_after_a_reboot
 
 
 async def test_attach_falls_back_to_request_data_stream_when_refused(tmp_path):
-    port = _free_udp_port()
+    port = free_udp_port()
     mission = load_mission(_mission_file(tmp_path))
     notes: list[str] = []
     async with Attachment(

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import asyncio
 import os
-import socket
 import time
 
 import numpy as np
@@ -15,6 +14,7 @@ from pymavlink import mavutil  # noqa: E402
 
 from sitl_mock import MockConfig, MockFleet  # noqa: E402
 from sitl_mock.attach import Attachment  # noqa: E402
+from sitl_mock.ports import free_udp_port
 from swarmctl.fleet.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.mission import mission_from_text  # noqa: E402
 from swarmctl.perception import PerceptionDecoder  # noqa: E402
@@ -83,15 +83,9 @@ async def test_mock_companion_publishes_scans_and_detections_at_the_rate(tmp_pat
     assert stamps == sorted(stamps) and t0 * 1e6 - 1e5 <= stamps[0] <= t1 * 1e6
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 async def test_attach_gives_a_mission_less_mock_perception_through_forward(tmp_path):
     mission = _mission(tmp_path)
-    controller_port = _free_port()
+    controller_port = free_udp_port()
     controller = _client(f"udpin:127.0.0.1:{controller_port}")
     found: list[str] = []
     async with MockFleet(MockConfig(count=2, speedup=4.0, base_port=0)) as fleet:

@@ -34,7 +34,7 @@ async def test_signed_commands_work_and_every_kind_of_forgery_is_refused(tmp_pat
         try:
             gcs.conn.setup_signing(KEY, sign_outgoing=True)
             hb = await gcs.heartbeat()
-            assert hb.get_signed()
+            assert hb.get_signed(), (hb, hb.get_srcSystem(), hb.get_srcComponent(), mock.endpoints)
             raw = gcs.conn.port  # the GCS's own socket: datagrams come from its address
             (addr,) = gcs.conn.clients
 
