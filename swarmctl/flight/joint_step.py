@@ -8,7 +8,7 @@ import math
 import time
 from collections.abc import Iterable
 
-from swarmctl.flight.uav import Uav
+from swarmctl.flight.uav import DOWN_OR_GOING, Uav, UavState
 from swarmctl.grid import Cell, action_between, cell_to_ned
 from swarmctl.homing import home_moves
 from swarmctl.planning.belief import FREE
@@ -61,9 +61,9 @@ class JointSteps:
                 self._after_advance(step_obs)
             for uid, obs in observations.items():
                 u = self.uavs[uid]
-                if u.state == "lost" and obs is not None and u.link_ok and not u.failed:
+                if u.state == UavState.LOST and obs is not None and u.link_ok and not u.failed:
                     engine.rejoin(uid, obs)
-                    self._set_state(u, "searching")
+                    self._set_state(u, UavState.SEARCHING)
         self._end_reason = engine.done_reason
 
     def _after_advance(self, observations: dict[str, Observation]) -> None:
@@ -85,11 +85,11 @@ class JointSteps:
     async def _come_home(self) -> None:
         """Every flying UAV returns to its start cell along known-free cells, then lands."""
         for u in self.uavs.values():
-            if u.state == "searching" or (u.state == "lost" and u.link_ok):
-                self._set_state(u, "returning")
+            if u.state == UavState.SEARCHING or (u.state == UavState.LOST and u.link_ok):
+                self._set_state(u, UavState.RETURNING)
         stalled = 0
         while True:
-            homing = [u for u in self.uavs.values() if u.state == "returning" and u.link_ok]
+            homing = [u for u in self.uavs.values() if u.state == UavState.RETURNING and u.link_ok]
             if not homing:
                 break
             at_home = [u for u in homing if u.vehicle.cell == u.start]
@@ -100,7 +100,7 @@ class JointSteps:
             if not moving:
                 stalled += 1
                 if stalled > 3:  # no known-free way home: land where it is, never RTL
-                    for u in [u for u in self.uavs.values() if u.state == "returning"]:
+                    for u in [u for u in self.uavs.values() if u.state == UavState.RETURNING]:
                         self._failsafe(u, "no_path_home", f"landing at {u.vehicle.cell}")
                         await self._land([u])
                 continue
@@ -114,11 +114,11 @@ class JointSteps:
         await self._land([u for u in self.uavs.values() if u.flying])
 
     async def _land(self, uavs: Iterable[Uav]) -> None:
-        uavs = [u for u in uavs if u.state not in ("landing", "landed", "failed")]
+        uavs = [u for u in uavs if u.state not in DOWN_OR_GOING]
         if not uavs:
             return
         for u in uavs:
-            self._set_state(u, "landing")
+            self._set_state(u, UavState.LANDING)
         results = await self._fed(
             asyncio.gather(*(u.vehicle.land() for u in uavs), return_exceptions=True)
         )
@@ -130,7 +130,7 @@ class JointSteps:
     async def _emergency_land(self) -> None:
         """Ctrl-C or abort: every armed UAV holds where it is and is told to land; the stream
         stays fed until LAND is confirmed (an unfed offboard stream is a failsafe of its own)."""
-        flying = [u for u in self.uavs.values() if u.vehicle.armed and u.state != "landed"]
+        flying = [u for u in self.uavs.values() if u.vehicle.armed and u.state != UavState.LANDED]
         for u in self.uavs.values():
             if u not in flying or u.failed:
                 u.vehicle.stop_stream()
@@ -214,7 +214,7 @@ class JointSteps:
         homing = {
             u.id: u.vehicle.cell
             for u in self.uavs.values()
-            if u.state == "returning"
+            if u.state == UavState.RETURNING
             and u.link_ok
             and u.vehicle.cell is not None
             and u.id not in exclude
@@ -237,7 +237,7 @@ class JointSteps:
         return {
             u.id: u.vehicle.cell
             for u in self.uavs.values()
-            if u.state == "lost"
+            if u.state == UavState.LOST
             and u.link_ok
             and not u.failed
             and u.vehicle.cell is not None

@@ -7,7 +7,7 @@ import asyncio
 
 from swarmctl.fleet.commands import CommandError
 from swarmctl.fleet.vehicle import VehicleTimeoutError
-from swarmctl.flight.uav import MissionAborted, Uav
+from swarmctl.flight.uav import MissionAborted, Uav, UavState
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
 
@@ -72,7 +72,7 @@ class Preflight:
         self.engine.start(observations)
         for u in self.uavs.values():
             u.vehicle.target_guard = lambda cell, u=u: self._guard(u, cell)
-            self._set_state(u, "searching")
+            self._set_state(u, UavState.SEARCHING)
         self._after_advance(observations)
 
     def _make_engine(self) -> MissionEngine:
@@ -95,12 +95,12 @@ class Preflight:
         """Ready, arm, take off, enter offboard: waits on what the autopilot says."""
         v, alt = u.vehicle, self.mission.flight.altitude_m
         try:
-            self._set_state(u, "preflight")
+            self._set_state(u, UavState.PREFLIGHT)
             await v.wait_ready(self.timing.setup_timeout_s)
             await v.arm()
-            self._set_state(u, "armed")
+            self._set_state(u, UavState.ARMED)
             await v.takeoff(alt)
-            self._set_state(u, "takeoff")
+            self._set_state(u, UavState.TAKEOFF)
             if not await v.wait_altitude(
                 alt, TAKEOFF_TOLERANCE_M, self.timing.setup_timeout_s, TAKEOFF_SETTLE_S
             ):

@@ -10,7 +10,7 @@ import time
 from typing import Any
 
 from swarmctl.fleet.commands import CommandError
-from swarmctl.flight.uav import Uav
+from swarmctl.flight.uav import DOWN_OR_GOING, FLYING, Fail, Lose, Uav, UavState
 from swarmctl.grid import Cell
 from swarmctl.planning.belief import BLOCKED, FREE
 
@@ -34,7 +34,7 @@ class Reactions:
                 v.feed_watchdog(self.timing.watchdog_s)
             if u.flying and not u.failed:
                 self._feed_forward(u)
-            if u.state == "preflight":
+            if u.state == UavState.PREFLIGHT:
                 self._watch_readiness(u)
             p = v.position_ned
             if p is not None:
@@ -64,7 +64,7 @@ class Reactions:
             self._fail(u, reason)
             return
         offboard = v.flavour.offboard_mode if v.flavour else None
-        if u.link_ok and u.state in ("searching", "returning", "lost") and v.mode_name != offboard:
+        if u.link_ok and u.state in FLYING and v.mode_name != offboard:
             if u.reengage is None or u.reengage.done():
                 self._failsafe(u, "offboard_loss", f"autopilot switched to {v.mode_name}")
                 u.reengage = self._spawn(u, self._reengage(u))
@@ -77,15 +77,15 @@ class Reactions:
             self._emit("battery", uav=u.id, level="critical", percent=pct)
             self._failsafe(u, "battery_critical", f"{pct:.0f} %: landing now")
             self._leave_search(u, "battery_critical")
-            self._set_state(u, "landing")
+            self._set_state(u, UavState.LANDING)
             self._spawn(u, self._land_after_critical(u))
         elif pct <= 100.0 * battery.low_fraction and u.battery_level is None:
             u.battery_level = "low"
             self._emit("battery", uav=u.id, level="low", percent=pct)
             self._failsafe(u, "battery_low", f"{pct:.0f} %: returning home")
             self._leave_search(u, "battery_low")
-            if u.state in ("searching", "lost"):
-                self._set_state(u, "returning")
+            if u.state in (UavState.SEARCHING, UavState.LOST):
+                self._set_state(u, UavState.RETURNING)
 
     async def _reengage(self, u: Uav) -> None:
         """The autopilot left offboard (its offboard-loss failsafe): stream and switch back."""
@@ -103,44 +103,45 @@ class Reactions:
         if not await v.wait_landed(self.timing.land_timeout_s):
             return
         disarmed = await v.wait_disarmed(self.timing.land_timeout_s)
-        self._set_state(u, "landed")
+        self._set_state(u, UavState.LANDED)
         self._emit("landed", uav=u.id, cell=list(v.cell or u.start), disarmed=disarmed)
 
     def _leave_search(self, u: Uav, reason: str) -> None:
         if self.engine is not None and u.id in self.engine.live:
-            u.pending.append(f"fail:{reason}")
+            u.pending.append(Fail(reason))
 
     def _fail(self, u: Uav, reason: str) -> None:
         u.failed = reason
         u.vehicle.stop_stream()
         self._emit("failed", uav=u.id, reason=reason)
-        self._set_state(u, "failed")
+        self._set_state(u, UavState.FAILED)
         self.view.note(f"{u.id} failed: {reason}")
         if self.engine is not None:
-            u.pending.append(f"fail:{reason}")
+            u.pending.append(Fail(reason))
 
     def _lose(self, u: Uav) -> None:
         if self.engine is not None and u.id in self.engine.live:
             self.engine.lose(u.id)
-        if u.state not in ("failed", "landed", "landing"):
-            self._set_state(u, "lost")
+        if u.state not in DOWN_OR_GOING:
+            self._set_state(u, UavState.LOST)
 
     def _apply_pending(self) -> None:
         """Engine changes decided during a step (failures) take effect between steps."""
         for u in self.uavs.values():
             while u.pending:
-                kind, _, reason = u.pending.pop(0).partition(":")
-                if kind == "fail" and u.id in self.engine.live:
-                    self.engine.fail(u.id, reason)
-                elif kind == "lose":
+                change = u.pending.pop(0)
+                if isinstance(change, Fail):
+                    if u.id in self.engine.live:
+                        self.engine.fail(u.id, change.reason)
+                else:
                     self._lose(u)
 
     def _link_change(self, u: Uav, ok: bool) -> None:
         u.link_ok = ok
         self._emit("link_regained" if ok else "link_lost", uav=u.id)
         self.view.note(f"{u.id}: link {'regained' if ok else 'lost'}")
-        if not ok and u.state == "searching":
-            u.pending.append("lose:")
+        if not ok and u.state == UavState.SEARCHING:
+            u.pending.append(Lose())
 
     def _failsafe(self, u: Uav, kind: str, detail: str) -> None:
         self._emit("failsafe", uav=u.id, kind=kind, detail=detail)
@@ -175,7 +176,9 @@ class Reactions:
         for other in self.uavs.values():
             if other is u or not other.flying or other.failed:
                 continue
-            if cell == other.target or (other.state == "lost" and cell == other.vehicle.cell):
+            if cell == other.target or (
+                other.state == UavState.LOST and cell == other.vehicle.cell
+            ):
                 return "reserved"
         return None
 

@@ -7,7 +7,7 @@ import time
 from typing import Any, TextIO
 
 from swarmctl.errors import UserError
-from swarmctl.flight.uav import Uav
+from swarmctl.flight.uav import Uav, UavState
 from swarmctl.liveview import Snapshot, UavRow
 from swarmctl.report import UavFigures, build_report, render_markdown, write_report
 
@@ -33,9 +33,9 @@ class Recording:
     def _emit(self, type_: str, **fields: Any) -> None:
         self.history.append(self.events.emit(type_, self._mission_time(), **fields))
 
-    def _set_state(self, u: Uav, state: str) -> None:
+    def _set_state(self, u: Uav, state: UavState) -> None:
         if u.state != state:
-            self._emit("state", uav=u.id, **{"from": u.state, "to": state})
+            self._emit("state", uav=u.id, **{"from": u.state.value, "to": state.value})
             u.state = state
 
     def _refresh_view(self) -> None:
@@ -43,7 +43,7 @@ class Recording:
         rows = tuple(
             UavRow(
                 u.id,
-                u.state,
+                u.state.value,
                 u.vehicle.mode_name or "-",
                 u.vehicle.cell,
                 u.vehicle.battery_percent,
@@ -125,10 +125,10 @@ def _touchdown(u: Uav) -> str:
     """How the UAV was when the controller left it, by the autopilot's word."""
     v = u.vehicle
     if not v.armed:
-        told = "landed and disarmed" if u.state == "landed" or not v.in_air else "disarmed"
+        told = "landed and disarmed" if u.state == UavState.LANDED or not v.in_air else "disarmed"
     elif v.landed:
         told = "landed, still armed"
-    elif u.state == "landing":
+    elif u.state == UavState.LANDING:
         told = "landing when the controller left"
     else:
         told = "in the air"

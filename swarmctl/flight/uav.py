@@ -1,8 +1,9 @@
-"""One fleet entry as the mission loop tracks it, and the abort the loop raises."""
+"""One fleet entry as the mission loop tracks it, its states, and the abort the loop raises."""
 
 from __future__ import annotations
 
 import asyncio
+import enum
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,6 +16,44 @@ class MissionAborted(Exception):
     """The mission cannot go on (a vehicle refused preflight); the message says why."""
 
 
+class UavState(enum.StrEnum):
+    """Where a UAV is in the flight; the values are the ``state`` event's strings
+    (docs/records.md)."""
+
+    CONNECTING = "connecting"
+    PREFLIGHT = "preflight"
+    ARMED = "armed"
+    TAKEOFF = "takeoff"
+    SEARCHING = "searching"
+    RETURNING = "returning"
+    LANDING = "landing"
+    LANDED = "landed"
+    LOST = "lost"
+    FAILED = "failed"
+
+
+#: states in which the UAV is in the air under the controller's setpoints
+FLYING = frozenset({UavState.SEARCHING, UavState.RETURNING, UavState.LOST})
+#: states from which no landing is started again
+DOWN_OR_GOING = frozenset({UavState.LANDING, UavState.LANDED, UavState.FAILED})
+
+
+@dataclass(frozen=True)
+class Fail:
+    """Pending engine change: the UAV leaves the search (``engine.fail``) for ``reason``."""
+
+    reason: str
+
+
+@dataclass(frozen=True)
+class Lose:
+    """Pending engine change: the UAV's link is lost (``engine.lose``)."""
+
+
+#: an engine change decided during a joint step, applied between steps
+PendingChange = Fail | Lose
+
+
 @dataclass
 class Uav:
     """One fleet entry during the flight."""
@@ -23,7 +62,7 @@ class Uav:
     start: Cell
     vehicle: Any
     decoder: PerceptionDecoder
-    state: str = "connecting"
+    state: UavState = UavState.CONNECTING
     target: Cell | None = None
     move: tuple[tuple[float, float], tuple[float, float]] | None = None  # local NE start, target
     arrived: bool = False
@@ -37,8 +76,8 @@ class Uav:
     statustext: str = ""
     waiting_for: str | None = None  # what preflight last said it waits for
     reengage: asyncio.Task[None] | None = None
-    pending: list[str] = field(default_factory=list)  # engine changes to apply between steps
+    pending: list[PendingChange] = field(default_factory=list)  # applied between steps
 
     @property
     def flying(self) -> bool:
-        return self.state in ("searching", "returning", "lost")
+        return self.state in FLYING
