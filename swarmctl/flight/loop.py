@@ -16,7 +16,7 @@ import asyncio
 import contextlib
 import logging
 import time
-from collections.abc import Awaitable, Coroutine
+from collections.abc import Awaitable
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -26,6 +26,7 @@ from swarmctl.flight.options import FlyOptions, LoopTiming
 from swarmctl.flight.preflight import Preflight
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recording import COVERAGE_MILESTONES, Recording, _stdout
+from swarmctl.flight.tasks import FlightTasks
 from swarmctl.flight.uav import MissionAborted, Uav
 from swarmctl.grid import Cell
 from swarmctl.liveview import LiveView
@@ -76,50 +77,31 @@ class MissionLoop(Preflight, JointSteps, Reactions, Recording):
         self._milestones: list[int] = list(COVERAGE_MILESTONES)
         self._victims_seen: set[Cell] = set()
         self._end_reason: str | None = None
-        #: reactions running beside the loop (re-engage, land after critical): owned here,
-        #: cancelled when the flight ends; one that crashes aborts the mission
-        self._tasks: set[asyncio.Task[None]] = set()
-        self._task_error: BaseException | None = None
-
-    def _spawn(self, u: Uav, coro: Coroutine[object, object, None]) -> asyncio.Task[None]:
-        task = asyncio.get_running_loop().create_task(coro, name=f"{u.id} {coro.__name__}")
-        self._tasks.add(task)
-        task.add_done_callback(self._reaped)
-        return task
-
-    def _reaped(self, task: asyncio.Task[None]) -> None:
-        self._tasks.discard(task)
-        if not task.cancelled() and task.exception() is not None:
-            log.error("task %s failed", task.get_name(), exc_info=task.exception())
-            self._task_error = self._task_error or task.exception()
-
-    async def _cancel_tasks(self) -> None:
-        tasks = list(self._tasks)
-        for task in tasks:
-            task.cancel()
-        await asyncio.gather(*tasks, return_exceptions=True)
+        #: the side tasks of this flight (re-engage, land after critical); open while run() runs
+        self.tasks = FlightTasks()
 
     async def run(self) -> int:
         """Preflight, search, homecoming and landing; records closed on every path."""
         code = 0
         try:
-            await self._preflight()
-            await self._search()
-            await self._come_home()
-        except asyncio.CancelledError:
-            self._end_reason = "interrupted"
-            code = 130
-            with contextlib.suppress(Exception, asyncio.CancelledError):
-                await asyncio.shield(self._emergency_land())
-            raise
-        except MissionAborted as exc:
-            self._end_reason = self._end_reason or "aborted"
-            self.view.note(f"mission aborted: {exc}")
-            with contextlib.suppress(Exception):
-                await self._emergency_land()
-            code = 1
+            async with self.tasks:  # cancels and awaits the side tasks on every path
+                try:
+                    await self._preflight()
+                    await self._search()
+                    await self._come_home()
+                except asyncio.CancelledError:
+                    self._end_reason = "interrupted"
+                    code = 130
+                    with contextlib.suppress(Exception, asyncio.CancelledError):
+                        await asyncio.shield(self._emergency_land())
+                    raise
+                except MissionAborted as exc:
+                    self._end_reason = self._end_reason or "aborted"
+                    self.view.note(f"mission aborted: {exc}")
+                    with contextlib.suppress(Exception):
+                        await self._emergency_land()
+                    code = 1
         finally:
-            await self._cancel_tasks()
             self._finish(code)
         return code
 
@@ -129,8 +111,6 @@ class MissionLoop(Preflight, JointSteps, Reactions, Recording):
         try:
             while True:
                 self._tick()
-                if self._task_error is not None:
-                    raise MissionAborted(f"a flight task failed: {self._task_error!r}")
                 done, _ = await asyncio.wait({task}, timeout=self.timing.tick_s * 4)
                 if done:
                     return task.result()

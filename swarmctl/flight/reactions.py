@@ -25,7 +25,8 @@ class Reactions:
     State lives in :class:`swarmctl.flight.loop.MissionLoop`, which combines the parts."""
 
     def _tick(self) -> None:
-        """Feed the watchdogs, track distance, detect failures and battery levels."""
+        """Feed the watchdogs, track distance, detect failures and battery levels; a side task
+        that crashed aborts the flight."""
         for u in self.uavs.values():
             v = u.vehicle
             if v.streaming and not u.failed:
@@ -47,6 +48,7 @@ class Reactions:
         if self.options.max_wall_s is not None and self._end_reason is None:
             if time.monotonic() - self._wall0 > self.options.max_wall_s:
                 self._end_reason = "max_time"
+        self.tasks.check()
 
     def _watch_readiness(self, u: Uav) -> None:
         """Say what a UAV waits for before it can arm, each time that changes."""
@@ -67,7 +69,7 @@ class Reactions:
         if u.link_ok and u.state in FLYING and v.mode_name != offboard:
             if u.reengage is None or u.reengage.done():
                 self._failsafe(u, "offboard_loss", f"autopilot switched to {v.mode_name}")
-                u.reengage = self._spawn(u, self._reengage(u))
+                u.reengage = self.tasks.spawn(f"{u.id} reengage", self._reengage(u))
         pct = v.battery_percent
         if pct is None:
             return
@@ -78,7 +80,7 @@ class Reactions:
             self._failsafe(u, "battery_critical", f"{pct:.0f} %: landing now")
             self._leave_search(u, "battery_critical")
             self._set_state(u, UavState.LANDING)
-            self._spawn(u, self._land_after_critical(u))
+            self.tasks.spawn(f"{u.id} land_after_critical", self._land_after_critical(u))
         elif pct <= 100.0 * battery.low_fraction and u.battery_level is None:
             u.battery_level = "low"
             self._emit("battery", uav=u.id, level="low", percent=pct)
