@@ -1,9 +1,11 @@
 """``swarmctl fly``'s mission: mission.yaml -> MAVLink setpoints, in lock-step joint steps.
 
 ``launch.fly`` starts the records and the fleet (embedded mock or external vehicles) and runs a
-``loop.MissionLoop``, which combines one part per job: ``preflight``, ``joint_step`` (search,
-homecoming, landing), ``reactions`` (every tick, faults, perception) and ``recording`` (events,
-live view, report). ``options`` and ``uav`` hold what they share. docs/fly.md describes it.
+``loop.MissionLoop``, which builds one part per job over one ``state.FlightState``:
+``preflight``, ``joint_step`` (search, homecoming, landing), ``reactions`` (every tick, faults,
+perception) and ``recorder`` (events, live view, report); ``tasks`` owns what runs beside the
+loop. ``options`` and ``uav`` hold what they share. docs/fly.md and docs/architecture.md
+describe it.
 """
 
 from __future__ import annotations

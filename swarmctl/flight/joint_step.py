@@ -8,6 +8,9 @@ import math
 import time
 from collections.abc import Iterable
 
+from swarmctl.flight.reactions import Reactions
+from swarmctl.flight.recorder import Recorder
+from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import DOWN_OR_GOING, Uav, UavState
 from swarmctl.grid import Cell, action_between, cell_to_ned
 from swarmctl.homing import home_moves
@@ -16,24 +19,27 @@ from swarmctl.sensor import Observation
 
 
 class JointSteps:
-    """The search in lock-step joint steps, the homecoming and the landing.
+    """The search in lock-step joint steps, the homecoming and the landing."""
 
-    State lives in :class:`swarmctl.flight.loop.MissionLoop`, which combines the parts."""
+    def __init__(self, state: FlightState, recorder: Recorder, reactions: Reactions) -> None:
+        self.state = state
+        self.recorder = recorder
+        self.reactions = reactions
 
-    async def _search(self) -> None:
-        engine = self.engine
+    async def search(self) -> None:
+        engine = self.state.planning
         while not engine.done:
-            self._apply_pending()
-            reason = self._limit_reached()
+            self.reactions.apply_pending()
+            reason = self.reactions.limit_reached()
             if reason is None and not engine.live:
                 reason = "fleet_lost"
             if reason is not None:
-                self._end_reason = reason
+                self.state.end_reason = reason
                 return
             before = len(engine.trace)
             moves = engine.decide()
             for step, uid, frm, to in engine.trace[before:]:
-                self._emit(
+                self.recorder.emit(
                     "decision",
                     step=step,
                     uav=uid,
@@ -43,8 +49,8 @@ class JointSteps:
             targets = dict(moves)
             targets.update(self._homing_targets(exclude=set(moves)))
             targets.update(self._rejoin_targets())
-            observations = await self._fly_to(targets, capture=True)
-            self._apply_pending()
+            observations = await self.fly_to(targets, capture=True)
+            self.reactions.apply_pending()
             live = set(engine.live)
             step_obs: dict[str, Observation] = {}
             for uid in moves:
@@ -52,94 +58,104 @@ class JointSteps:
                     continue
                 obs = observations.get(uid)
                 if obs is None:
-                    self._failsafe(self.uavs[uid], "stuck", "no arrival or scan within the step")
-                    self._lose(self.uavs[uid])
+                    self.reactions.failsafe(
+                        self.state.uavs[uid], "stuck", "no arrival or scan within the step"
+                    )
+                    self.reactions.lose(self.state.uavs[uid])
                 else:
                     step_obs[uid] = obs
             if step_obs or engine.live:
                 engine.advance(step_obs)
-                self._after_advance(step_obs)
+                self.after_advance(step_obs)
             for uid, obs in observations.items():
-                u = self.uavs[uid]
+                u = self.state.uavs[uid]
                 if u.state == UavState.LOST and obs is not None and u.link_ok and not u.failed:
                     engine.rejoin(uid, obs)
-                    self._set_state(u, UavState.SEARCHING)
-        self._end_reason = engine.done_reason
+                    self.recorder.set_state(u, UavState.SEARCHING)
+        self.state.end_reason = engine.done_reason
 
-    def _after_advance(self, observations: dict[str, Observation]) -> None:
-        engine = self.engine
+    def after_advance(self, observations: dict[str, Observation]) -> None:
+        engine = self.state.planning
         for uid, obs in observations.items():
-            self._emit("arrived", step=engine.step, uav=uid, cell=list(obs.cell))
+            self.recorder.emit("arrived", step=engine.step, uav=uid, cell=list(obs.cell))
         for cell, (uid, step) in engine.found_victims.items():
-            if cell not in self._victims_seen:
-                self._victims_seen.add(cell)
-                self._emit("victim_found", uav=uid, cell=list(cell), step=step)
-                self.view.note(f"victim found by {uid} at {tuple(cell)} (step {step})")
+            if cell not in self.state.victims_seen:
+                self.state.victims_seen.add(cell)
+                self.recorder.emit("victim_found", uav=uid, cell=list(cell), step=step)
+                self.state.view.note(f"victim found by {uid} at {tuple(cell)} (step {step})")
         explored = int(engine.explored_cells)
-        percent = 100.0 * explored / max(1, self.reachable_cells)
-        while self._milestones and percent >= self._milestones[0]:
-            self._milestones.pop(0)
-            self._emit("coverage", explored_cells=explored, percent=round(percent, 1))
-        self._refresh_view()
+        percent = 100.0 * explored / max(1, self.state.reachable_cells)
+        while self.state.milestones and percent >= self.state.milestones[0]:
+            self.state.milestones.pop(0)
+            self.recorder.emit("coverage", explored_cells=explored, percent=round(percent, 1))
+        self.recorder.refresh_view()
 
-    async def _come_home(self) -> None:
+    async def come_home(self) -> None:
         """Every flying UAV returns to its start cell along known-free cells, then lands."""
-        for u in self.uavs.values():
+        for u in self.state.uavs.values():
             if u.state == UavState.SEARCHING or (u.state == UavState.LOST and u.link_ok):
-                self._set_state(u, UavState.RETURNING)
+                self.recorder.set_state(u, UavState.RETURNING)
         stalled = 0
         while True:
-            homing = [u for u in self.uavs.values() if u.state == UavState.RETURNING and u.link_ok]
+            homing = [
+                u for u in self.state.uavs.values() if u.state == UavState.RETURNING and u.link_ok
+            ]
             if not homing:
                 break
             at_home = [u for u in homing if u.vehicle.cell == u.start]
             for u in at_home:
                 await self._land([u])
             targets = self._homing_targets(exclude=set())
-            moving = {uid: c for uid, c in targets.items() if c != self.uavs[uid].vehicle.cell}
+            moving = {
+                uid: c for uid, c in targets.items() if c != self.state.uavs[uid].vehicle.cell
+            }
             if not moving:
                 stalled += 1
                 if stalled > 3:  # no known-free way home: land where it is, never RTL
-                    for u in [u for u in self.uavs.values() if u.state == UavState.RETURNING]:
-                        self._failsafe(u, "no_path_home", f"landing at {u.vehicle.cell}")
+                    for u in [u for u in self.state.uavs.values() if u.state == UavState.RETURNING]:
+                        self.reactions.failsafe(u, "no_path_home", f"landing at {u.vehicle.cell}")
                         await self._land([u])
                 continue
             stalled = 0
             # the way home is planned on the belief: keep it current (a collapse behind the
             # fleet) with each UAV's first scan at each cell, as in the search
-            observations = await self._fly_to(targets, capture=True)
+            observations = await self.fly_to(targets, capture=True)
             for obs in observations.values():
                 if obs is not None:
-                    self.engine.belief.integrate(obs)
-        await self._land([u for u in self.uavs.values() if u.flying])
+                    self.state.planning.belief.integrate(obs)
+        await self._land([u for u in self.state.uavs.values() if u.flying])
 
     async def _land(self, uavs: Iterable[Uav]) -> None:
         uavs = [u for u in uavs if u.state not in DOWN_OR_GOING]
         if not uavs:
             return
         for u in uavs:
-            self._set_state(u, UavState.LANDING)
-        results = await self._fed(
+            self.recorder.set_state(u, UavState.LANDING)
+        results = await self.reactions.ticking(
             asyncio.gather(*(u.vehicle.land() for u in uavs), return_exceptions=True)
         )
         for u, result in zip(uavs, results, strict=True):
             if isinstance(result, BaseException):
-                self._failsafe(u, "land_refused", str(result))
-        await self._fed(asyncio.gather(*(self._touch_down(u) for u in uavs)))
+                self.reactions.failsafe(u, "land_refused", str(result))
+        await self.reactions.ticking(asyncio.gather(*(self.reactions.touch_down(u) for u in uavs)))
 
-    async def _emergency_land(self) -> None:
+    async def emergency_land(self) -> None:
         """Ctrl-C or abort: every armed UAV holds where it is and is told to land; the stream
         stays fed until LAND is confirmed (an unfed offboard stream is a failsafe of its own)."""
-        flying = [u for u in self.uavs.values() if u.vehicle.armed and u.state != UavState.LANDED]
-        for u in self.uavs.values():
+        flying = [
+            u for u in self.state.uavs.values() if u.vehicle.armed and u.state != UavState.LANDED
+        ]
+        for u in self.state.uavs.values():
             if u not in flying or u.failed:
                 u.vehicle.stop_stream()
         await asyncio.wait_for(
-            self._fed(asyncio.gather(*(u.vehicle.land() for u in flying), return_exceptions=True)),
-            timeout=max(3.0, 2 * self.timing.heartbeat_timeout_s),
+            self.reactions.ticking(
+                asyncio.gather(*(u.vehicle.land() for u in flying), return_exceptions=True)
+            ),
+            timeout=max(3.0, 2 * self.state.timing.heartbeat_timeout_s),
         )
 
-    async def _fly_to(
+    async def fly_to(
         self, targets: dict[str, Cell], capture: bool
     ) -> dict[str, Observation | None]:
         """Send each UAV to its target cell; wait for arrival (and the first scan after it).
@@ -147,29 +163,31 @@ class JointSteps:
         Returns the Observation per UAV (None: stuck, lost or failed), empty ones when
         ``capture`` is False.
         """
-        alt = self.mission.flight.altitude_m
+        alt = self.state.mission.flight.altitude_m
         for uid, cell in targets.items():
-            u = self.uavs[uid]
+            u = self.state.uavs[uid]
             u.target, u.arrived, u.observation, u.capture_after_us = cell, False, None, None
         for uid, cell in targets.items():
-            u = self.uavs[uid]
+            u = self.state.uavs[uid]
             here = u.vehicle.cell or cell
             u.vehicle.set_target(cell, alt)
+            target = cell
             if u.vehicle.target_cell != cell:  # refused by the guard: hold where it is
-                u.target = u.vehicle.target_cell or here
-            cs = self.mission.cell_size_m
+                target = u.vehicle.target_cell or here
+            u.target = target
+            cs = self.state.mission.cell_size_m
             u.move = (
                 cell_to_ned(here, cs, origin=u.start),
-                cell_to_ned(u.target, cs, origin=u.start),
+                cell_to_ned(target, cs, origin=u.start),
             )
-            self._feed_forward(u)
+            self.reactions.feed_forward(u)
         waiting = set(targets)
-        deadline = time.monotonic() + self.timing.step_timeout_s
+        deadline = time.monotonic() + self.state.timing.step_timeout_s
         extended = False
         while waiting:
-            self._tick()
+            self.reactions.tick()
             for uid in list(waiting):
-                u = self.uavs[uid]
+                u = self.state.uavs[uid]
                 if not u.link_ok or u.failed:
                     waiting.discard(uid)
                     continue
@@ -186,34 +204,28 @@ class JointSteps:
                     break
                 # stuck: take what it perceives where it is, the engine counts the collision
                 extended = True
-                deadline = time.monotonic() + self.timing.perception_timeout_s
+                deadline = time.monotonic() + self.state.timing.perception_timeout_s
                 for uid in waiting:
-                    u = self.uavs[uid]
+                    u = self.state.uavs[uid]
                     if not u.arrived:
                         u.arrived = True
                         u.capture_after_us = int((u.vehicle.time_boot_s or 0.0) * 1e6)
-            await asyncio.sleep(self.timing.tick_s)
-        return {uid: self.uavs[uid].observation for uid in targets}
+            await asyncio.sleep(self.state.timing.tick_s)
+        return {uid: self.state.uavs[uid].observation for uid in targets}
 
     def _at(self, u: Uav, cell: Cell | None) -> bool:
         p = u.vehicle.position_ned
         if p is None or cell is None:
             return False
-        n, e = cell_to_ned(cell, self.mission.cell_size_m, origin=u.start)
-        tol = self.mission.flight.arrival_tolerance_m
-        alt_ok = abs(-p[2] - self.mission.flight.altitude_m) <= max(tol, 0.5)
+        n, e = cell_to_ned(cell, self.state.mission.cell_size_m, origin=u.start)
+        tol = self.state.mission.flight.arrival_tolerance_m
+        alt_ok = abs(-p[2] - self.state.mission.flight.altitude_m) <= max(tol, 0.5)
         return math.hypot(p[0] - n, p[1] - e) <= tol and alt_ok
-
-    def _feed_forward(self, u: Uav) -> None:
-        """Recompute the tapered feed-forward of the current move from the latest position."""
-        p = u.vehicle.position_ned
-        if u.move is not None and p is not None:
-            u.vehicle.set_feed_forward(self.feed_forward.velocity(*u.move, (p[0], p[1])))
 
     def _homing_targets(self, exclude: set[str]) -> dict[str, Cell]:
         homing = {
             u.id: u.vehicle.cell
-            for u in self.uavs.values()
+            for u in self.state.uavs.values()
             if u.state == UavState.RETURNING
             and u.link_ok
             and u.vehicle.cell is not None
@@ -223,23 +235,24 @@ class JointSteps:
             return {}
         others = frozenset(
             c
-            for u in self.uavs.values()
+            for u in self.state.uavs.values()
             if u.id not in homing and u.flying
             for c in (u.target, u.vehicle.cell)
             if c is not None
         )
-        known_free = self.engine.belief.state == FREE
-        homes = {uid: self.uavs[uid].start for uid in homing}
+        known_free = self.state.planning.belief.state == FREE
+        homes = {uid: self.state.uavs[uid].start for uid in homing}
         return home_moves(known_free, homing, homes, others)
 
     def _rejoin_targets(self) -> dict[str, Cell]:
         """A lost UAV whose link is back holds its cell; its scan there lets it rejoin."""
         return {
             u.id: u.vehicle.cell
-            for u in self.uavs.values()
+            for u in self.state.uavs.values()
             if u.state == UavState.LOST
             and u.link_ok
             and not u.failed
             and u.vehicle.cell is not None
+            and u.vehicle.flavour is not None
             and u.vehicle.mode_name == u.vehicle.flavour.offboard_mode
         }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from swarmctl.errors import UserError
 from swarmctl.flight.loop import MissionLoop
@@ -17,6 +17,10 @@ from swarmctl.flight.options import (
     LoopTiming,
 )
 from swarmctl.records import EventLog, TlogWriter
+
+if TYPE_CHECKING:
+    from swarmctl.fleet import Fleet, SigningConfig
+    from swarmctl.mission import Mission
 
 #: simulated seconds per tick of the embedded mock, and its highest wall tick rate
 MOCK_TICK_S = 0.05
@@ -71,7 +75,7 @@ async def fly(options: FlyOptions) -> int:
         tlog.close()
 
 
-def mission_is_external(mission: Any) -> bool:
+def mission_is_external(mission: Mission) -> bool:
     """The mission names its vehicles' endpoints (else the embedded mock flies it)."""
     return mission.network is not None or any(e.connect for e in mission.fleet)
 
@@ -82,7 +86,7 @@ def _connect_timeout(options: FlyOptions, external: bool) -> float:
     return EXTERNAL_CONNECT_TIMEOUT_S if external else MOCK_CONNECT_TIMEOUT_S
 
 
-def _timing(mission: Any, speedup: float, options: FlyOptions, external: bool) -> LoopTiming:
+def _timing(mission: Mission, speedup: float, options: FlyOptions, external: bool) -> LoopTiming:
     ready = options.ready_timeout_s
     if ready is None:
         ready = EXTERNAL_READY_TIMEOUT_S if external else MOCK_READY_TIMEOUT_S
@@ -97,7 +101,7 @@ def mock_tick_hz(speedup: float) -> float:
     return min(max(50.0, speedup / MOCK_TICK_S), MOCK_TICK_MAX_HZ)
 
 
-def _signing(mission: Any) -> Any:
+def _signing(mission: Mission) -> SigningConfig | None:
     from swarmctl.fleet import SigningConfig, load_key
 
     spec = mission.signing
@@ -107,14 +111,14 @@ def _signing(mission: Any) -> Any:
 
 
 def _fleet(
-    mission: Any,
+    mission: Mission,
     endpoints: list[str] | None,
     network: str | None,
     speedup: float,
     options: FlyOptions,
     tlog: TlogWriter,
-    signing: Any,
-) -> Any:
+    signing: SigningConfig | None,
+) -> Fleet:
     """The controller's fleet for the mission (``endpoints``: one per entry, overriding the
     mission's ``connect:``)."""
     from swarmctl.fleet import Fleet, FleetConfig, VehicleConfig, VehicleSpec
@@ -123,7 +127,7 @@ def _fleet(
     specs = [
         VehicleSpec(
             e.id,
-            tuple(e.start),
+            e.start,
             connect=endpoints[i] if endpoints is not None else e.connect,
             sysid=e.sysid,
         )
@@ -143,12 +147,12 @@ def _fleet(
 
 
 async def _fly_fleet(
-    mission: Any,
+    mission: Mission,
     options: FlyOptions,
     speedup: float,
     records: Path,
     events: EventLog,
-    fleet: Any,
+    fleet: Fleet,
 ) -> int:
     timing = _timing(mission, speedup, options, external=mission_is_external(mission))
     async with fleet:

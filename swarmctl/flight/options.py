@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from swarmctl.feedforward import DEFAULT_TAPER_M
 
 if TYPE_CHECKING:
     from swarmctl.flight.sitl import SitlSpec
+    from swarmctl.mission import Mission
 
 #: the slowest final descent of the autopilots flown (ArduCopter LAND_SPEED 50 cm/s; PX4
 #: MPC_LAND_SPEED 0.7 m/s), for the landing wait
@@ -78,7 +79,7 @@ class LoopTiming:
 
     @classmethod
     def for_mission(
-        cls, mission: Any, speedup: float, setup_timeout_s: float, external: bool = False
+        cls, mission: Mission, speedup: float, setup_timeout_s: float, external: bool = False
     ) -> LoopTiming:
         """``external``: vehicles the controller does not run (SITL, airframes). A SITL run
         faster than real time falls behind its speedup on a loaded machine, so wall-clock

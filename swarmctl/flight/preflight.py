@@ -4,9 +4,14 @@ scan of each at its start cell starts the planning engine (docs/fly.md, the loop
 from __future__ import annotations
 
 import asyncio
+import functools
 
 from swarmctl.fleet.commands import CommandError
 from swarmctl.fleet.vehicle import VehicleTimeoutError
+from swarmctl.flight.joint_step import JointSteps
+from swarmctl.flight.reactions import Reactions
+from swarmctl.flight.recorder import Recorder
+from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import MissionAborted, Uav, UavState
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
@@ -18,68 +23,81 @@ TAKEOFF_SETTLE_S = 1.0
 
 
 class Preflight:
-    """Ready, arm, take off, offboard, first perception; builds the engine.
+    """Ready, arm, take off, offboard, first perception; builds the engine."""
 
-    State lives in :class:`swarmctl.flight.loop.MissionLoop`, which combines the parts."""
+    def __init__(
+        self, state: FlightState, recorder: Recorder, reactions: Reactions, steps: JointSteps
+    ) -> None:
+        self.state = state
+        self.recorder = recorder
+        self.reactions = reactions
+        self.steps = steps
 
-    async def _preflight(self) -> None:
-        self._emit(
+    async def run(self) -> None:
+        """Every UAV in the air at its start cell, offboard, its first scan taken; then the
+        engine starts on those scans and the search may begin."""
+        s, m = self.state, self.state.mission
+        self.recorder.emit(
             "mission_start",
-            mission=self.mission.name,
-            algorithm=self.mission.planner.algorithm,
-            seed=self.mission.planner.seed,
-            agents=list(self.uavs),
-            victims_total=len(self.mission.world.victims),
-            rows=self.mission.world.shape[0],
-            cols=self.mission.world.shape[1],
-            cell_size_m=self.mission.cell_size_m,
-            starts={u.id: list(u.start) for u in self.uavs.values()},
-            speedup=self.speedup,
+            mission=m.name,
+            algorithm=m.planner.algorithm,
+            seed=m.planner.seed,
+            agents=list(s.uavs),
+            victims_total=len(m.world.victims),
+            rows=m.world.shape[0],
+            cols=m.world.shape[1],
+            cell_size_m=m.cell_size_m,
+            starts={u.id: list(u.start) for u in s.uavs.values()},
+            speedup=s.speedup,
         )
-        for u in self.uavs.values():
+        for u in s.uavs.values():
             v = u.vehicle
-            self._emit(
+            self.recorder.emit(
                 "vehicle",
                 uav=u.id,
                 sysid=v.sysid,
                 autopilot=v.flavour.name if v.flavour else None,
                 endpoint=v.link.endpoint.text,
             )
-            v.on_link_change = lambda ok, u=u: self._link_change(u, ok)
-            v.on_watchdog = lambda u=u: self._failsafe(u, "watchdog", "setpoint stream stopped")
-            v.on_refused = lambda cell, reason, u=u: self._emit(
+            v.on_link_change = lambda ok, u=u: self.reactions.link_change(u, ok)
+            v.on_watchdog = lambda u=u: self.reactions.failsafe(
+                u, "watchdog", "setpoint stream stopped"
+            )
+            v.on_refused = lambda cell, reason, u=u: self.recorder.emit(
                 "setpoint_refused", uav=u.id, cell=list(cell), reason=reason
             )
-            v.on_stream_request = lambda s, u=u: self._emit(
+            v.on_stream_request = lambda status, u=u: self.recorder.emit(
                 "stream_request",
                 uav=u.id,
-                message=s.request.name,
-                rate_hz=s.request.rate_hz,
-                method=s.method,
-                result=s.result,
+                message=status.request.name,
+                rate_hz=status.request.rate_hz,
+                method=status.method,
+                result=status.result,
             )
-            v.add_listener("OBSTACLE_DISTANCE", lambda m, u=u: self._perceive(u, m))
-            v.add_listener("LANDING_TARGET", lambda m, u=u: self._perceive(u, m))
-            v.add_listener("STATUSTEXT", lambda m, u=u: self._statustext(u, m))
-        await self._fed(asyncio.gather(*(self._prepare(u) for u in self.uavs.values())))
-        for u in self.uavs.values():
-            self._boot0[u.id] = u.vehicle.time_boot_s or 0.0
-        observations = await self._fly_to({u.id: u.start for u in self.uavs.values()}, True)
-        missing = [uid for uid, obs in observations.items() if obs is None]
+            v.add_listener("OBSTACLE_DISTANCE", functools.partial(self.reactions.perceive, u))
+            v.add_listener("LANDING_TARGET", functools.partial(self.reactions.perceive, u))
+            v.add_listener("STATUSTEXT", functools.partial(self.reactions.statustext, u))
+        await self.reactions.ticking(asyncio.gather(*(self._prepare(u) for u in s.uavs.values())))
+        for u in s.uavs.values():
+            s.boot0[u.id] = u.vehicle.time_boot_s or 0.0
+        observations = await self.steps.fly_to({u.id: u.start for u in s.uavs.values()}, True)
+        scans = {uid: obs for uid, obs in observations.items() if obs is not None}
+        missing = [uid for uid in observations if uid not in scans]
         if missing:
             raise MissionAborted(f"no perception (OBSTACLE_DISTANCE) from {', '.join(missing)}")
-        self.engine = self._make_engine()
-        self.engine.start(observations)
-        for u in self.uavs.values():
-            u.vehicle.target_guard = lambda cell, u=u: self._guard(u, cell)
-            self._set_state(u, UavState.SEARCHING)
-        self._after_advance(observations)
+        engine = self._make_engine()
+        s.engine = engine
+        engine.start(scans)
+        for u in s.uavs.values():
+            u.vehicle.target_guard = lambda cell, u=u: self.reactions.guard(u, cell)
+            self.recorder.set_state(u, UavState.SEARCHING)
+        self.steps.after_advance(scans)
 
     def _make_engine(self) -> MissionEngine:
-        m = self.mission
+        m = self.state.mission
         config = EngineConfig(
             shape=m.world.shape,
-            agents=tuple(self.uavs),
+            agents=tuple(self.state.uavs),
             starts=dict(m.starts),
             sensor=m.sensor,
             n_victims=len(m.world.victims),
@@ -93,16 +111,17 @@ class Preflight:
 
     async def _prepare(self, u: Uav) -> None:
         """Ready, arm, take off, enter offboard: waits on what the autopilot says."""
-        v, alt = u.vehicle, self.mission.flight.altitude_m
+        v, alt = u.vehicle, self.state.mission.flight.altitude_m
+        timing = self.state.timing
         try:
-            self._set_state(u, UavState.PREFLIGHT)
-            await v.wait_ready(self.timing.setup_timeout_s)
+            self.recorder.set_state(u, UavState.PREFLIGHT)
+            await v.wait_ready(timing.setup_timeout_s)
             await v.arm()
-            self._set_state(u, UavState.ARMED)
+            self.recorder.set_state(u, UavState.ARMED)
             await v.takeoff(alt)
-            self._set_state(u, UavState.TAKEOFF)
+            self.recorder.set_state(u, UavState.TAKEOFF)
             if not await v.wait_altitude(
-                alt, TAKEOFF_TOLERANCE_M, self.timing.setup_timeout_s, TAKEOFF_SETTLE_S
+                alt, TAKEOFF_TOLERANCE_M, timing.setup_timeout_s, TAKEOFF_SETTLE_S
             ):
                 raise MissionAborted(
                     f"{u.id}: did not settle at {alt:g} m after takeoff "
@@ -115,4 +134,4 @@ class Preflight:
             raise MissionAborted(f"{u.id}: {exc}") from exc
         except (CommandError, TimeoutError) as exc:
             raise MissionAborted(f"{u.id} (system {v.sysid}): {exc}") from exc
-        self._emit("takeoff", uav=u.id, cell=list(u.start))
+        self.recorder.emit("takeoff", uav=u.id, cell=list(u.start))

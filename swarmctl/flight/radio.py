@@ -13,10 +13,9 @@ import asyncio
 import contextlib
 import math
 import time
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
 
-from sitl_mock.faults import LinkShaper
+from sitl_mock.faults import Fault, LinkShaper
 
 #: seconds between attempts to reach an instance that is not listening yet (ArduPilot opens
 #: SERIAL0 only once it has booted)
@@ -26,7 +25,7 @@ _CONNECT_RETRY_S = 0.1
 class _Schedule:
     """Which of one vehicle's link faults are active now, fed to the mock's shaper."""
 
-    def __init__(self, faults: Sequence[Any], sysid: int, speedup: float, seed: int) -> None:
+    def __init__(self, faults: Sequence[Fault], sysid: int, speedup: float, seed: int) -> None:
         self.faults = list(faults)
         self.speedup = speedup
         self.t0 = time.monotonic()
@@ -44,11 +43,11 @@ class _Schedule:
         return self.shaper.incoming(data, t_sim)
 
 
-def _end(fault: Any) -> float:
+def _end(fault: Fault) -> float:
     return math.inf if fault.end_s is None else fault.end_s
 
 
-def _deliver(shaped: list[tuple[float, bytes]], send: Any) -> None:
+def _deliver(shaped: list[tuple[float, bytes]], send: Callable[[bytes], None]) -> None:
     loop = asyncio.get_running_loop()
     for delay, data in shaped:
         if delay > 0:
@@ -150,7 +149,7 @@ class UdpRadio:
 
 
 class _Datagrams(asyncio.DatagramProtocol):
-    def __init__(self, on_datagram: Any) -> None:
+    def __init__(self, on_datagram: Callable[[bytes, tuple[str, int]], None]) -> None:
         self.on_datagram = on_datagram
 
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
@@ -158,7 +157,7 @@ class _Datagrams(asyncio.DatagramProtocol):
 
 
 @contextlib.contextmanager
-def _port_reserved() -> Any:
+def _port_reserved() -> Iterator[int]:
     import socket
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
@@ -166,7 +165,7 @@ def _port_reserved() -> Any:
         yield s.getsockname()[1]
 
 
-def make_schedule(faults: Sequence[Any], sysid: int, speedup: float, seed: int) -> _Schedule:
+def make_schedule(faults: Sequence[Fault], sysid: int, speedup: float, seed: int) -> _Schedule:
     """The link faults of ``faults`` that apply to system ``sysid``."""
     mine = [f for f in faults if f.vehicle in (None, sysid)]
     return _Schedule(mine, sysid, speedup, seed)

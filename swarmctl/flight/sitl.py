@@ -24,9 +24,13 @@ import signal
 import socket
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from swarmctl.errors import UserError
+
+if TYPE_CHECKING:
+    from sitl_mock.faults import FaultSchedule
+    from swarmctl.mission import Mission
 
 KINDS = ("ardupilot", "px4")
 #: the highest instance index tried when looking for free ports
@@ -80,7 +84,7 @@ class SitlFleet:
     def __init__(
         self,
         spec: SitlSpec,
-        mission: Any,
+        mission: Mission,
         records: Path,
         speedup: float,
         faults_path: Path | None = None,
@@ -94,12 +98,12 @@ class SitlFleet:
         self.instances = self._plan(records / "sitl")
         self._exit = contextlib.AsyncExitStack()
 
-    def with_endpoints(self) -> Any:
+    def with_endpoints(self) -> Mission:
         """The mission flown against these instances."""
-        fleet = [
+        fleet = tuple(
             dataclasses.replace(e, connect=i.connect, sysid=i.sysid)
             for e, i in zip(self.mission.fleet, self.instances, strict=True)
-        ]
+        )
         return dataclasses.replace(self.mission, fleet=fleet, network=None)
 
     async def __aenter__(self) -> SitlFleet:
@@ -249,7 +253,7 @@ class SitlFleet:
         await self._exit.enter_async_context(attachment)
 
 
-def _link_faults(path: Path) -> Any:
+def _link_faults(path: Path) -> FaultSchedule:
     """The fault file's schedule; only the link kinds can be played against a real SITL."""
     from sitl_mock.faults import LINK_KINDS, load_faults
 

@@ -39,13 +39,13 @@ class FlightTasks:
         et: type[BaseException] | None,
         exc: BaseException | None,
         tb: TracebackType | None,
-    ) -> bool | None:
+    ) -> None:
         """The flight is over: cancel what still runs and wait for all of it."""
         assert self._group is not None
         for task in self._running:
             task.cancel()
         group, self._group = self._group, None
-        return await group.__aexit__(et, exc, tb)
+        await group.__aexit__(et, exc, tb)
 
     def spawn(self, name: str, coro: Coroutine[object, object, None]) -> asyncio.Task[None]:
         if self._group is None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import asyncio
 import enum
 from dataclasses import dataclass, field
-from typing import Any
 
+from swarmctl.fleet.vehicle import Vehicle
 from swarmctl.grid import Cell
 from swarmctl.perception import PerceptionDecoder
 from swarmctl.sensor import Observation
@@ -60,7 +60,7 @@ class Uav:
 
     id: str
     start: Cell
-    vehicle: Any
+    vehicle: Vehicle
     decoder: PerceptionDecoder
     state: UavState = UavState.CONNECTING
     target: Cell | None = None

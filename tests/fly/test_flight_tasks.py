@@ -10,7 +10,8 @@ import json
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.flight import FlyOptions, MissionLoop, fly
+from swarmctl.flight import FlyOptions, fly
+from swarmctl.flight.preflight import Preflight
 from swarmctl.flight.tasks import FlightTasks
 from swarmctl.flight.uav import MissionAborted
 from swarmctl.records import read_events, read_tlog
@@ -44,13 +45,13 @@ async def test_a_crashed_task_aborts_once_and_a_running_one_is_cancelled_at_the_
 
 
 async def test_a_crashing_side_task_aborts_the_flight_and_lands_the_fleet(tmp_path, monkeypatch):
-    original = MissionLoop._preflight
+    original = Preflight.run
 
     async def preflight_then_crash(self):
         await original(self)
-        self.tasks.spawn("test crash", _crash())
+        self.state.tasks.spawn("test crash", _crash())
 
-    monkeypatch.setattr(MissionLoop, "_preflight", preflight_then_crash)
+    monkeypatch.setattr(Preflight, "run", preflight_then_crash)
     code = await fly(
         FlyOptions(
             mission_path=MISSIONS / "quickstart.yaml",

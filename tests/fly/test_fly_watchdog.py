@@ -12,7 +12,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_mock.ports import free_udp_port_block
-from swarmctl.flight import FlyOptions, MissionLoop, fly
+from swarmctl.flight import FlyOptions, fly
+from swarmctl.flight.joint_step import JointSteps
 from swarmctl.records import read_events, read_tlog
 from tests.fly.conftest import MISSIONS
 from tests.fly.test_fly_external import QUICK_FLEET, _fly_ok, _mock, _stop
@@ -21,7 +22,7 @@ STALL_S = 2.0
 
 
 async def test_a_stalled_loop_stops_the_stream_and_the_autopilot_holds(tmp_path, monkeypatch):
-    original = MissionLoop._fly_to
+    original = JointSteps.fly_to
     calls = {"n": 0}
 
     async def stalling(self, targets, capture):
@@ -30,7 +31,7 @@ async def test_a_stalled_loop_stops_the_stream_and_the_autopilot_holds(tmp_path,
             await asyncio.sleep(STALL_S)
         return await original(self, targets, capture)
 
-    monkeypatch.setattr(MissionLoop, "_fly_to", stalling)
+    monkeypatch.setattr(JointSteps, "fly_to", stalling)
     code = await fly(
         FlyOptions(
             mission_path=MISSIONS / "quickstart.yaml",

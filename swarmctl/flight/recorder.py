@@ -3,43 +3,46 @@ at the end the report (docs/report.md) and the planner's Q-table."""
 
 from __future__ import annotations
 
+import sys
 import time
-from typing import Any, TextIO
+from typing import TextIO
 
 from swarmctl.errors import UserError
+from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import Uav, UavState
 from swarmctl.liveview import Snapshot, UavRow
 from swarmctl.report import UavFigures, build_report, render_markdown, write_report
 
-#: coverage milestones reported as events (percent of the mission map's reachable cells)
-COVERAGE_MILESTONES = (25, 50, 75, 100)
 
+class Recorder:
+    """Mission time, events, the live view, and the report and Q-table at the end."""
 
-class Recording:
-    """Mission time, events, the live view, and the report and Q-table at the end.
+    def __init__(self, state: FlightState) -> None:
+        self.state = state
 
-    State lives in :class:`swarmctl.flight.loop.MissionLoop`, which combines the parts."""
-
-    def _mission_time(self) -> float:
+    def mission_time(self) -> float:
+        s = self.state
         times = [
-            u.vehicle.time_boot_s - self._boot0[u.id]
-            for u in self.uavs.values()
-            if u.vehicle.time_boot_s is not None and u.id in self._boot0
+            u.vehicle.time_boot_s - s.boot0[u.id]
+            for u in s.uavs.values()
+            if u.vehicle.time_boot_s is not None and u.id in s.boot0
         ]
         if times:
             return max(0.0, max(times))
-        return 0.0 if not self._boot0 else (time.monotonic() - self._wall0) * self.speedup
+        return 0.0 if not s.boot0 else (time.monotonic() - s.wall0) * s.speedup
 
-    def _emit(self, type_: str, **fields: Any) -> None:
-        self.history.append(self.events.emit(type_, self._mission_time(), **fields))
+    def emit(self, type_: str, **fields: object) -> None:
+        s = self.state
+        s.history.append(s.events.emit(type_, self.mission_time(), **fields))
 
-    def _set_state(self, u: Uav, state: UavState) -> None:
+    def set_state(self, u: Uav, state: UavState) -> None:
         if u.state != state:
-            self._emit("state", uav=u.id, **{"from": u.state.value, "to": state.value})
+            self.emit("state", uav=u.id, **{"from": u.state.value, "to": state.value})
             u.state = state
 
-    def _refresh_view(self) -> None:
-        engine = self.engine
+    def refresh_view(self) -> None:
+        s = self.state
+        engine = s.engine
         rows = tuple(
             UavRow(
                 u.id,
@@ -50,39 +53,40 @@ class Recording:
                 u.link_ok,
                 u.target if u.flying else None,
             )
-            for u in self.uavs.values()
+            for u in s.uavs.values()
         )
         explored = int(engine.explored_cells) if engine is not None else 0
-        self.view.update(
+        s.view.update(
             Snapshot(
                 rows,
                 engine.step if engine is not None else 0,
-                self._mission_time(),
+                self.mission_time(),
                 explored,
-                100.0 * explored / max(1, self.reachable_cells),
-                len(self._victims_seen),
-                len(self.mission.world.victims),
+                100.0 * explored / max(1, s.reachable_cells),
+                len(s.victims_seen),
+                len(s.mission.world.victims),
             )
         )
 
-    def _finish(self, code: int) -> None:
-        engine = self.engine
+    def finish(self, code: int) -> None:
+        s = self.state
+        engine = s.engine
         if engine is not None:
             explored = int(engine.explored_cells)
-            percent = 100.0 * explored / max(1, self.reachable_cells)
-            self._emit("coverage", explored_cells=explored, percent=round(percent, 1))
-            self._emit(
+            percent = 100.0 * explored / max(1, s.reachable_cells)
+            self.emit("coverage", explored_cells=explored, percent=round(percent, 1))
+            self.emit(
                 "belief",
                 rows=engine.belief.to_rows(),
                 frontier=engine.frontier_cells().tolist(),
                 victims=[list(c) for c in engine.found_victims],
             )
-        self._emit(
+        self.emit(
             "mission_end",
-            reason=self._end_reason or ("interrupted" if code == 130 else "aborted"),
-            victims_found=len(self._victims_seen),
+            reason=s.end_reason or ("interrupted" if code == 130 else "aborted"),
+            victims_found=len(s.victims_seen),
             steps=engine.step if engine is not None else 0,
-            mission_time_s=round(self._mission_time(), 3),
+            mission_time_s=round(self.mission_time(), 3),
         )
         figures = {
             u.id: UavFigures(
@@ -92,24 +96,25 @@ class Recording:
                 bad_perception_packets=u.decoder.stats.bad_total,
                 touchdown=_touchdown(u),
             )
-            for u in self.uavs.values()
+            for u in s.uavs.values()
         }
-        report = build_report(self.history, figures, self.reachable_cells)
-        write_report(self.records, report)
-        self.view.close()
-        out = self.options.out or _stdout()
+        report = build_report(s.history, figures, s.reachable_cells)
+        write_report(s.records, report)
+        s.view.close()
+        out = s.options.out or stdout()
         out.write("\n" + render_markdown(report))
-        out.write(f"\nrecords: {self.records}\n")
+        out.write(f"\nrecords: {s.records}\n")
         out.flush()
         self._save_qtable()
 
     def _save_qtable(self) -> None:
         """``planner.qtable_out``: what the planner learnt in this flight, saved as bench does."""
-        path = self.mission.planner.qtable_out
-        if path is None or self.engine is None:
+        s = self.state
+        path = s.mission.planner.qtable_out
+        if path is None or s.engine is None:
             return
         try:
-            self.engine.planner.save(path)
+            s.engine.planner.save(path)
         except OSError as exc:
             raise UserError(f"planner.qtable_out: cannot write {path}: {exc.strerror}") from None
 
@@ -135,7 +140,7 @@ def _touchdown(u: Uav) -> str:
     return told if v.link_ok else f"{told} (last heard; link lost)"
 
 
-def _stdout() -> TextIO:
-    import sys
-
+def stdout() -> TextIO:
+    """The live view's and the report's stream when ``--out`` is not given (looked up at each
+    use: tests swap sys.stdout)."""
     return sys.stdout
