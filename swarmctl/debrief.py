@@ -18,6 +18,7 @@ import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from swarmctl import events as schema
 from swarmctl.flightlog import (
     Clock,
     Flight,
@@ -183,7 +184,7 @@ def build_debrief(flight: Flight) -> Debrief:
         + [float(tr.t_s[-1]) for tr in tracks.values() if len(tr.t_s)]
         + [0.0]
     )
-    mission = next((e for e in flight.events if e["type"] == "mission_start"), None)
+    mission = next((e for e in flight.events if e["type"] == schema.MissionStart.TYPE), None)
     cut = cut_off(flight, clock)
     notes = list(flight.notes)
     if cut is not None:
@@ -217,7 +218,7 @@ def build_debrief(flight: Flight) -> Debrief:
 def cut_off(flight: Flight, clock: Clock) -> CutOff | None:
     """Where the record stops if it has events but no ``mission_end`` (None otherwise, and for a
     tlog alone, which cannot say whether its mission ended)."""
-    if not flight.events or any(e["type"] == "mission_end" for e in flight.events):
+    if not flight.events or any(e["type"] == schema.MissionEnd.TYPE for e in flight.events):
         return None
     last = flight.events[-1]
     unix = flight.packets[-1].t_unix_s if flight.packets else None
@@ -340,22 +341,22 @@ def _event_text(e: dict[str, Any]) -> str | None:
     kind, cell = e["type"], _cell(e.get("cell"))
     at = f" at {list(cell)}" if cell else ""
     texts = {
-        "mission_start": f"mission {e.get('mission')} start: {e.get('algorithm')}, seed "
+        schema.MissionStart.TYPE: f"mission {e.get('mission')} start: {e.get('algorithm')}, seed "
         f"{e.get('seed')}, {len(e.get('agents', []))} UAVs, "
         f"{e.get('victims_total')} victims",
-        "takeoff": f"takeoff{at}",
-        "landed": f"landed{at}",
-        "victim_found": f"victim found{at} (step {e.get('step')})",
-        "coverage": f"coverage {e.get('percent')} % ({e.get('explored_cells')} cells)",
-        "link_lost": "link lost",
-        "link_regained": "link regained",
-        "failsafe": f"failsafe {e.get('kind')}: {e.get('detail', '')}".rstrip(": "),
-        "battery": f"battery {e.get('level')} ({e.get('percent')} %)",
-        "setpoint_refused": f"setpoint refused{at}: {e.get('reason')}",
-        "collision": f"collision ({e.get('kind')}){at}",
-        "failed": f"failed: {e.get('reason')}",
-        "mission_end": f"mission end: {e.get('reason')}, {e.get('victims_found')} victims, "
-        f"{e.get('steps')} steps, {e.get('mission_time_s')} s",
+        schema.TakeOff.TYPE: f"takeoff{at}",
+        schema.Landed.TYPE: f"landed{at}",
+        schema.VictimFound.TYPE: f"victim found{at} (step {e.get('step')})",
+        schema.Coverage.TYPE: f"coverage {e.get('percent')} % ({e.get('explored_cells')} cells)",
+        schema.LinkLost.TYPE: "link lost",
+        schema.LinkRegained.TYPE: "link regained",
+        schema.Failsafe.TYPE: f"failsafe {e.get('kind')}: {e.get('detail', '')}".rstrip(": "),
+        schema.Battery.TYPE: f"battery {e.get('level')} ({e.get('percent')} %)",
+        schema.SetpointRefused.TYPE: f"setpoint refused{at}: {e.get('reason')}",
+        schema.COLLISION: f"collision ({e.get('kind')}){at}",
+        schema.Failed.TYPE: f"failed: {e.get('reason')}",
+        schema.MissionEnd.TYPE: f"mission end: {e.get('reason')}, "
+        f"{e.get('victims_found')} victims, {e.get('steps')} steps, {e.get('mission_time_s')} s",
     }
     return texts.get(kind)
 
@@ -457,10 +458,10 @@ def _exploration(
     victims = [
         c
         for e in flight.events
-        if e["type"] == "victim_found"
+        if e["type"] == schema.VictimFound.TYPE
         if (c := _cell(e.get("cell"))) is not None
     ]
-    belief = next((e for e in reversed(flight.events) if e["type"] == "belief"), None)
+    belief = next((e for e in reversed(flight.events) if e["type"] == schema.BeliefMap.TYPE), None)
     if belief is not None and _belief_shape_ok(belief, shape):
         final = np.array(
             [[{"?": -1, ".": 0, "#": 1}.get(ch, -1) for ch in row] for row in belief["rows"]],
@@ -552,7 +553,9 @@ def _uav_summaries(
     exploration: Exploration | None,
 ) -> list[UavSummary]:
     autopilots = {
-        str(e.get("uav")): str(e.get("autopilot")) for e in flight.events if e["type"] == "vehicle"
+        str(e.get("uav")): str(e.get("autopilot"))
+        for e in flight.events
+        if e["type"] == schema.VehicleSeen.TYPE
     }
     for p in flight.packets:
         if (
@@ -563,7 +566,7 @@ def _uav_summaries(
             autopilots[systems[p.sysid]] = _autopilot_name(p.msg.autopilot)
     victims: dict[str, int] = {}
     for e in flight.events:
-        if e["type"] == "victim_found":
+        if e["type"] == schema.VictimFound.TYPE:
             victims[str(e.get("uav"))] = victims.get(str(e.get("uav")), 0) + 1
     report_cells = _report_final_cells(flight.report)
     out = []
@@ -608,24 +611,24 @@ def _totals(
     def count(kind: str) -> int:
         return sum(1 for e in ev if e["type"] == kind)
 
-    start = next((e for e in ev if e["type"] == "mission_start"), {})
-    end = next((e for e in reversed(ev) if e["type"] == "mission_end"), None)
-    coverage = [e for e in ev if e["type"] == "coverage"]
+    start = next((e for e in ev if e["type"] == schema.MissionStart.TYPE), {})
+    end = next((e for e in reversed(ev) if e["type"] == schema.MissionEnd.TYPE), None)
+    coverage = [e for e in ev if e["type"] == schema.Coverage.TYPE]
     totals: dict[str, Any] = {
         "uavs": len(uavs),
         "packets": len(flight.packets),
         "distance_m": round(sum(u.distance_m for u in uavs), 2),
         "mission_time_s": end.get("mission_time_s") if end else round(end_t, 2),
         "end_reason": end.get("reason") if end else None,
-        "victims_found": end.get("victims_found") if end else count("victim_found"),
+        "victims_found": end.get("victims_found") if end else count(schema.VictimFound.TYPE),
         "victims_total": start.get("victims_total"),
         "coverage_percent": coverage[-1].get("percent") if coverage else None,
-        "link_losses": count("link_lost"),
-        "failsafes": count("failsafe"),
-        "battery_warnings": count("battery"),
-        "collisions": count("collision"),
-        "setpoints_refused": count("setpoint_refused"),
-        "failed_uavs": count("failed"),
+        "link_losses": count(schema.LinkLost.TYPE),
+        "failsafes": count(schema.Failsafe.TYPE),
+        "battery_warnings": count(schema.Battery.TYPE),
+        "collisions": count(schema.COLLISION),
+        "setpoints_refused": count(schema.SetpointRefused.TYPE),
+        "failed_uavs": count(schema.Failed.TYPE),
     }
     if exploration is not None:
         totals["known_cells"] = int((exploration.known >= 0).sum())

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from swarmctl import events as ev
+
 SCHEMA_VERSION = 1
 
 
@@ -72,37 +74,37 @@ def build_report(
 
     for e in events:
         kind = e.get("type")
-        if kind == "mission_start":
+        if kind == ev.MissionStart.TYPE:
             start = e
             for uid in e.get("agents", ()):
                 uav(uid)["final_cell"] = list(e.get("starts", {}).get(uid, [])) or None
-        elif kind == "mission_end":
+        elif kind == ev.MissionEnd.TYPE:
             end = e
-        elif kind == "vehicle":
+        elif kind == ev.VehicleSeen.TYPE:
             u = uav(e["uav"])
             u.update(sysid=e.get("sysid"), autopilot=e.get("autopilot"), endpoint=e.get("endpoint"))
-        elif kind == "state":
+        elif kind == ev.StateChange.TYPE:
             uav(e["uav"])["state"] = e.get("to")
-        elif kind == "decision":
+        elif kind == ev.Decision.TYPE:
             uav(e["uav"])["steps"] += 1
-        elif kind in ("arrived", "landed", "takeoff"):
+        elif kind in (ev.Arrived.TYPE, ev.Landed.TYPE, ev.TakeOff.TYPE):
             uav(e["uav"])["final_cell"] = list(e["cell"])
-        elif kind == "victim_found":
+        elif kind == ev.VictimFound.TYPE:
             uav(e["uav"])["victims_found"] += 1
             victims.append(
                 {"cell": list(e["cell"]), "uav": e["uav"], "step": e.get("step"), "t": e["t"]}
             )
-        elif kind == "coverage":
+        elif kind == ev.Coverage.TYPE:
             explored = max(explored, int(e.get("explored_cells", 0)))
-        elif kind == "link_lost":
+        elif kind == ev.LinkLost.TYPE:
             uav(e["uav"])["links_lost"] += 1
-        elif kind == "setpoint_refused":
+        elif kind == ev.SetpointRefused.TYPE:
             uav(e["uav"])["setpoints_refused"] += 1
-        elif kind == "collision":
+        elif kind == ev.COLLISION:
             uav(e["uav"])["collisions"] += 1
-        elif kind == "failsafe":
+        elif kind == ev.Failsafe.TYPE:
             uav(e["uav"])["failsafes"].append(e.get("kind"))
-        elif kind == "failed":
+        elif kind == ev.Failed.TYPE:
             uav(e["uav"])["failed"] = e.get("reason")
     for uid, fig in figures.items():
         u = uav(uid)

@@ -8,6 +8,7 @@ import math
 import time
 from collections.abc import Iterable
 
+from swarmctl import events as ev
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
@@ -40,11 +41,7 @@ class JointSteps:
             moves = engine.decide()
             for step, uid, frm, to in engine.trace[before:]:
                 self.recorder.emit(
-                    "decision",
-                    step=step,
-                    uav=uid,
-                    **{"from": list(frm), "to": list(to)},
-                    action=action_between(frm, to),
+                    ev.Decision(step, uid, list(frm), list(to), action_between(frm, to))
                 )
             targets = dict(moves)
             targets.update(self._homing_targets(exclude=set(moves)))
@@ -77,17 +74,17 @@ class JointSteps:
     def after_advance(self, observations: dict[str, Observation]) -> None:
         engine = self.state.planning
         for uid, obs in observations.items():
-            self.recorder.emit("arrived", step=engine.step, uav=uid, cell=list(obs.cell))
+            self.recorder.emit(ev.Arrived(engine.step, uid, list(obs.cell)))
         for cell, (uid, step) in engine.found_victims.items():
             if cell not in self.state.victims_seen:
                 self.state.victims_seen.add(cell)
-                self.recorder.emit("victim_found", uav=uid, cell=list(cell), step=step)
+                self.recorder.emit(ev.VictimFound(uid, list(cell), step))
                 self.state.view.note(f"victim found by {uid} at {tuple(cell)} (step {step})")
         explored = int(engine.explored_cells)
         percent = 100.0 * explored / max(1, self.state.reachable_cells)
         while self.state.milestones and percent >= self.state.milestones[0]:
             self.state.milestones.pop(0)
-            self.recorder.emit("coverage", explored_cells=explored, percent=round(percent, 1))
+            self.recorder.emit(ev.Coverage(explored, round(percent, 1)))
         self.recorder.refresh_view()
 
     async def come_home(self) -> None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import functools
 
+from swarmctl import events as ev
 from swarmctl.fleet.commands import CommandError
 from swarmctl.fleet.vehicle import VehicleTimeoutError
 from swarmctl.flight.joint_step import JointSteps
@@ -38,41 +39,44 @@ class Preflight:
         engine starts on those scans and the search may begin."""
         s, m = self.state, self.state.mission
         self.recorder.emit(
-            "mission_start",
-            mission=m.name,
-            algorithm=m.planner.algorithm,
-            seed=m.planner.seed,
-            agents=list(s.uavs),
-            victims_total=len(m.world.victims),
-            rows=m.world.shape[0],
-            cols=m.world.shape[1],
-            cell_size_m=m.cell_size_m,
-            starts={u.id: list(u.start) for u in s.uavs.values()},
-            speedup=s.speedup,
+            ev.MissionStart(
+                mission=m.name,
+                algorithm=m.planner.algorithm,
+                seed=m.planner.seed,
+                agents=list(s.uavs),
+                victims_total=len(m.world.victims),
+                rows=m.world.shape[0],
+                cols=m.world.shape[1],
+                cell_size_m=m.cell_size_m,
+                starts={u.id: list(u.start) for u in s.uavs.values()},
+                speedup=s.speedup,
+            )
         )
         for u in s.uavs.values():
             v = u.vehicle
             self.recorder.emit(
-                "vehicle",
-                uav=u.id,
-                sysid=v.sysid,
-                autopilot=v.flavour.name if v.flavour else None,
-                endpoint=v.link.endpoint.text,
+                ev.VehicleSeen(
+                    uav=u.id,
+                    sysid=v.sysid,
+                    autopilot=v.flavour.name if v.flavour else None,
+                    endpoint=v.link.endpoint.text,
+                )
             )
             v.on_link_change = lambda ok, u=u: self.reactions.link_change(u, ok)
             v.on_watchdog = lambda u=u: self.reactions.failsafe(
                 u, "watchdog", "setpoint stream stopped"
             )
             v.on_refused = lambda cell, reason, u=u: self.recorder.emit(
-                "setpoint_refused", uav=u.id, cell=list(cell), reason=reason
+                ev.SetpointRefused(u.id, list(cell), reason)
             )
             v.on_stream_request = lambda status, u=u: self.recorder.emit(
-                "stream_request",
-                uav=u.id,
-                message=status.request.name,
-                rate_hz=status.request.rate_hz,
-                method=status.method,
-                result=status.result,
+                ev.StreamRequest(
+                    uav=u.id,
+                    message=status.request.name,
+                    rate_hz=status.request.rate_hz,
+                    method=status.method,
+                    result=status.result,
+                )
             )
             v.add_listener("OBSTACLE_DISTANCE", functools.partial(self.reactions.perceive, u))
             v.add_listener("LANDING_TARGET", functools.partial(self.reactions.perceive, u))
@@ -134,4 +138,4 @@ class Preflight:
             raise MissionAborted(f"{u.id}: {exc}") from exc
         except (CommandError, TimeoutError) as exc:
             raise MissionAborted(f"{u.id} (system {v.sysid}): {exc}") from exc
-        self.recorder.emit("takeoff", uav=u.id, cell=list(u.start))
+        self.recorder.emit(ev.TakeOff(u.id, list(u.start)))

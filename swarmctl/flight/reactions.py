@@ -13,6 +13,7 @@ from typing import TypeVar
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from swarmctl import events as ev
 from swarmctl.fleet.commands import CommandError
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
@@ -86,7 +87,7 @@ class Reactions:
         if waiting != u.waiting_for:
             u.waiting_for = waiting
             if waiting is not None:
-                self.recorder.emit("waiting", uav=u.id, waiting_for=waiting)
+                self.recorder.emit(ev.Waiting(u.id, waiting))
                 self.state.view.note(f"{u.id}: waiting for {waiting}")
 
     def _check_health(self, u: Uav) -> None:
@@ -106,14 +107,14 @@ class Reactions:
         battery = self.state.mission.battery
         if pct <= 100.0 * battery.critical_fraction and u.battery_level != "critical":
             u.battery_level = "critical"
-            self.recorder.emit("battery", uav=u.id, level="critical", percent=pct)
+            self.recorder.emit(ev.Battery(u.id, "critical", pct))
             self.failsafe(u, "battery_critical", f"{pct:.0f} %: landing now")
             self._leave_search(u, "battery_critical")
             self.recorder.set_state(u, UavState.LANDING)
             self.state.tasks.spawn(f"{u.id} land_after_critical", self._land_after_critical(u))
         elif pct <= 100.0 * battery.low_fraction and u.battery_level is None:
             u.battery_level = "low"
-            self.recorder.emit("battery", uav=u.id, level="low", percent=pct)
+            self.recorder.emit(ev.Battery(u.id, "low", pct))
             self.failsafe(u, "battery_low", f"{pct:.0f} %: returning home")
             self._leave_search(u, "battery_low")
             if u.state in (UavState.SEARCHING, UavState.LOST):
@@ -136,7 +137,7 @@ class Reactions:
             return
         disarmed = await v.wait_disarmed(self.state.timing.land_timeout_s)
         self.recorder.set_state(u, UavState.LANDED)
-        self.recorder.emit("landed", uav=u.id, cell=list(v.cell or u.start), disarmed=disarmed)
+        self.recorder.emit(ev.Landed(u.id, list(v.cell or u.start), disarmed))
 
     def _leave_search(self, u: Uav, reason: str) -> None:
         engine = self.state.engine
@@ -146,7 +147,7 @@ class Reactions:
     def fail(self, u: Uav, reason: str) -> None:
         u.failed = reason
         u.vehicle.stop_stream()
-        self.recorder.emit("failed", uav=u.id, reason=reason)
+        self.recorder.emit(ev.Failed(u.id, reason))
         self.recorder.set_state(u, UavState.FAILED)
         self.state.view.note(f"{u.id} failed: {reason}")
         if self.state.engine is not None:
@@ -173,13 +174,13 @@ class Reactions:
 
     def link_change(self, u: Uav, ok: bool) -> None:
         u.link_ok = ok
-        self.recorder.emit("link_regained" if ok else "link_lost", uav=u.id)
+        self.recorder.emit(ev.LinkRegained(u.id) if ok else ev.LinkLost(u.id))
         self.state.view.note(f"{u.id}: link {'regained' if ok else 'lost'}")
         if not ok and u.state == UavState.SEARCHING:
             u.pending.append(Lose())
 
     def failsafe(self, u: Uav, kind: str, detail: str) -> None:
-        self.recorder.emit("failsafe", uav=u.id, kind=kind, detail=detail)
+        self.recorder.emit(ev.Failsafe(u.id, kind, detail))
         self.state.view.note(f"{u.id}: failsafe {kind}: {detail}")
 
     def statustext(self, u: Uav, msg: mavlink.MAVLink_message) -> None:

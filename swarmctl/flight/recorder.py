@@ -7,6 +7,7 @@ import sys
 import time
 from typing import TextIO
 
+from swarmctl import events as ev
 from swarmctl.errors import UserError
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import Uav, UavState
@@ -31,13 +32,13 @@ class Recorder:
             return max(0.0, max(times))
         return 0.0 if not s.boot0 else (time.monotonic() - s.wall0) * s.speedup
 
-    def emit(self, type_: str, **fields: object) -> None:
+    def emit(self, event: ev.Event) -> None:
         s = self.state
-        s.history.append(s.events.emit(type_, self.mission_time(), **fields))
+        s.history.append(s.events.emit(event.TYPE, self.mission_time(), **event.fields()))
 
     def set_state(self, u: Uav, state: UavState) -> None:
         if u.state != state:
-            self.emit("state", uav=u.id, **{"from": u.state.value, "to": state.value})
+            self.emit(ev.StateChange(u.id, u.state.value, state.value))
             u.state = state
 
     def refresh_view(self) -> None:
@@ -74,19 +75,21 @@ class Recorder:
         if engine is not None:
             explored = int(engine.explored_cells)
             percent = 100.0 * explored / max(1, s.reachable_cells)
-            self.emit("coverage", explored_cells=explored, percent=round(percent, 1))
+            self.emit(ev.Coverage(explored, round(percent, 1)))
             self.emit(
-                "belief",
-                rows=engine.belief.to_rows(),
-                frontier=engine.frontier_cells().tolist(),
-                victims=[list(c) for c in engine.found_victims],
+                ev.BeliefMap(
+                    rows=engine.belief.to_rows(),
+                    frontier=engine.frontier_cells().tolist(),
+                    victims=[list(c) for c in engine.found_victims],
+                )
             )
         self.emit(
-            "mission_end",
-            reason=s.end_reason or ("interrupted" if code == 130 else "aborted"),
-            victims_found=len(s.victims_seen),
-            steps=engine.step if engine is not None else 0,
-            mission_time_s=round(self.mission_time(), 3),
+            ev.MissionEnd(
+                reason=s.end_reason or ("interrupted" if code == 130 else "aborted"),
+                victims_found=len(s.victims_seen),
+                steps=engine.step if engine is not None else 0,
+                mission_time_s=round(self.mission_time(), 3),
+            )
         )
         figures = {
             u.id: UavFigures(
