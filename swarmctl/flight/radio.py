@@ -15,12 +15,11 @@ from __future__ import annotations
 import asyncio
 import math
 import time
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_mock.faults import LinkShaper
+from sitl_mock.faults import Fault, LinkShaper
 from sitl_mock.ports import free_udp_port
 
 #: seconds between attempts to reach an instance that is not listening yet (ArduPilot opens
@@ -31,7 +30,7 @@ _CONNECT_RETRY_S = 0.1
 class _Schedule:
     """Which of one vehicle's link faults are active now, fed to the mock's shaper."""
 
-    def __init__(self, faults: Sequence[Any], sysid: int, speedup: float, seed: int) -> None:
+    def __init__(self, faults: Sequence[Fault], sysid: int, speedup: float, seed: int) -> None:
         self.faults = list(faults)
         self.speedup = speedup
         self.sysid = sysid
@@ -63,11 +62,11 @@ class _Schedule:
         return self.shaper.incoming(data, t_sim)
 
 
-def _end(fault: Any) -> float:
+def _end(fault: Fault) -> float:
     return math.inf if fault.end_s is None else fault.end_s
 
 
-def _deliver(shaped: list[tuple[float, bytes]], send: Any) -> None:
+def _deliver(shaped: list[tuple[float, bytes]], send: Callable[[bytes], None]) -> None:
     loop = asyncio.get_running_loop()
     for delay, data in shaped:
         if delay > 0:
@@ -168,14 +167,14 @@ class UdpRadio:
 
 
 class _Datagrams(asyncio.DatagramProtocol):
-    def __init__(self, on_datagram: Any) -> None:
+    def __init__(self, on_datagram: Callable[[bytes, tuple[str, int]], None]) -> None:
         self.on_datagram = on_datagram
 
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
         self.on_datagram(data, addr)
 
 
-def make_schedule(faults: Sequence[Any], sysid: int, speedup: float, seed: int) -> _Schedule:
+def make_schedule(faults: Sequence[Fault], sysid: int, speedup: float, seed: int) -> _Schedule:
     """The link faults of ``faults`` that apply to system ``sysid``."""
     mine = [f for f in faults if f.vehicle in (None, sysid)]
     return _Schedule(mine, sysid, speedup, seed)
