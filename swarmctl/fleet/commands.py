@@ -114,7 +114,9 @@ class Commander:
             )
             while True:
                 try:
-                    result = await asyncio.wait_for(queue.get(), timeout_s)
+                    # asyncio.timeout: 3.11's wait_for can swallow a cancellation
+                    async with asyncio.timeout(timeout_s):
+                        result = await queue.get()
                 except TimeoutError:
                     break  # resend
                 if result != MAV_RESULT_IN_PROGRESS:

@@ -118,8 +118,9 @@ class StreamKeeper:
             if link_ok():
                 await self.check()
             self._wake.clear()
-            try:
-                await asyncio.wait_for(self._wake.wait(), check_s)
+            try:  # asyncio.timeout: 3.11's wait_for can swallow a cancellation
+                async with asyncio.timeout(check_s):
+                    await self._wake.wait()
             except TimeoutError:
                 pass
 

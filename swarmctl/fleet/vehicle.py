@@ -41,6 +41,8 @@ _IN_AIR_STATES = {2, 3, 4}  # in air, taking off, landing
 _IN_AIR_FALLBACK_ALTITUDE_M = 0.3
 #: a time_boot_ms this far behind the last one means the autopilot rebooted
 _REBOOT_BACKSTEP_S = 1.0
+#: wall seconds ``aclose`` waits for the vehicle's tasks to end once cancelled
+_CLOSE_WAIT_S = 2.0
 
 
 class VehicleTimeoutError(TimeoutError):
@@ -150,11 +152,13 @@ class Vehicle:
         self._stream.detach()
         if self._own_clock:
             await self._clock.aclose()
-        for task in (self._monitor, self._keeper_task):
-            if task is not None:
-                task.cancel()
-                with contextlib.suppress(asyncio.CancelledError):
-                    await task
+        tasks = [t for t in (self._monitor, self._keeper_task) if t is not None]
+        for task in tasks:
+            task.cancel()
+        if tasks:  # bounded: a task that ignores its cancellation must not hang the close
+            _, stuck = await asyncio.wait(tasks, timeout=_CLOSE_WAIT_S)
+            for task in stuck:
+                log.error("%s: task %s did not stop when cancelled", self.name, task.get_name())
         self._monitor = self._keeper_task = None
 
     async def __aenter__(self) -> Vehicle:
@@ -365,8 +369,11 @@ class Vehicle:
             if remaining <= 0:
                 return False
             self._updated.clear()
+            # asyncio.timeout, not wait_for: 3.11's wait_for can swallow a cancellation that
+            # arrives as the wait ends, and a cancelled vehicle task would then never stop
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._updated.wait(), remaining)
+                async with asyncio.timeout(remaining):
+                    await self._updated.wait()
         return True
 
     async def wait_connected(self, timeout_s: float) -> None:

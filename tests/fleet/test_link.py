@@ -190,6 +190,8 @@ async def test_tcp_client_retries_until_the_server_appears():
         await asyncio.sleep(0.3)  # client is backing off against a closed port
         server = await asyncio.start_server(serve, "127.0.0.1", port)
         async with server:
-            assert await _until(lambda: len(got) == 3, 5.0)
+            # >= 3: once the server hangs up the client reconnects at once and hears them again
+            assert await _until(lambda: len(got) >= 3, 5.0)
             assert await _until(lambda: len(heard) > 0, 5.0)
+    assert [m.time_boot_ms for m in got[:3]] == [0, 1, 2]
     assert heard[0].get_type() == "HEARTBEAT" and heard[0].get_srcSystem() == 255
