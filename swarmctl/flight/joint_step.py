@@ -18,6 +18,9 @@ from swarmctl.homing import home_moves
 from swarmctl.planning.belief import FREE
 from swarmctl.sensor import Observation
 
+#: joint steps in a row that may try to bring a wholly lost fleet back before it is lost
+_REJOIN_ATTEMPTS = 5
+
 
 class JointSteps:
     """The search in lock-step joint steps, the homecoming and the landing."""
@@ -26,13 +29,16 @@ class JointSteps:
         self.state = state
         self.recorder = recorder
         self.reactions = reactions
+        self._rejoin_attempts = 0  # joint steps in a row with every UAV lost
 
     async def search(self) -> None:
         engine = self.state.planning
-        while not engine.done:
+        while not engine.done or (engine.done_reason == "fleet_lost" and await self._any_rejoins()):
+            if engine.live:
+                self._rejoin_attempts = 0
             self.reactions.apply_pending()
             reason = self.reactions.limit_reached()
-            if reason is None and not engine.live:
+            if reason is None and not engine.live and not engine.lost:
                 reason = "fleet_lost"
             if reason is not None:
                 self.state.end_reason = reason
@@ -240,6 +246,26 @@ class JointSteps:
         known_free = self.state.planning.belief.state == FREE
         homes = {uid: self.state.uavs[uid].start for uid in homing}
         return home_moves(known_free, homing, homes, others)
+
+    async def _any_rejoins(self) -> bool:
+        """Every live UAV is lost: wait (bounded) for one to be back in offboard with its link
+        before calling the fleet lost. A stall of the controller's own loop loses every link at
+        once, and they are back a moment later. At most ``_REJOIN_ATTEMPTS`` joint steps in a
+        row may try to rejoin without anyone rejoining."""
+        self._rejoin_attempts += 1
+        if self._rejoin_attempts > _REJOIN_ATTEMPTS:
+            return False
+
+        async def rejoinable() -> bool:
+            loop = asyncio.get_running_loop()
+            deadline = loop.time() + self.state.timing.rejoin_grace_s
+            while loop.time() < deadline:
+                if self._rejoin_targets():
+                    return True
+                await asyncio.sleep(self.state.timing.tick_s)
+            return False
+
+        return await self.reactions.ticking(rejoinable())
 
     def _rejoin_targets(self) -> dict[str, Cell]:
         """A lost UAV whose link is back holds its cell; its scan there lets it rejoin."""

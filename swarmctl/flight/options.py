@@ -67,6 +67,8 @@ class LoopTiming:
         setup_timeout_s: longest any preflight stage (ready, arm, takeoff) may take.
         land_timeout_s: longest a landing may take to touch down, and then to disarm.
         takeoff_timeout_s: longest a takeoff may take to settle at the mission's altitude.
+        rejoin_grace_s: with every UAV lost, how long to wait for one to be heard again
+            before the mission ends as fleet_lost (10 s of vehicle time).
         stream_stale_s: a requested telemetry message unheard this long is asked for again.
     """
 
@@ -79,6 +81,7 @@ class LoopTiming:
     setup_timeout_s: float
     land_timeout_s: float
     takeoff_timeout_s: float
+    rejoin_grace_s: float
     stream_stale_s: float
 
     @classmethod
@@ -101,5 +104,6 @@ class LoopTiming:
             setup_timeout_s=setup_timeout_s,
             land_timeout_s=max(2.0, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
             takeoff_timeout_s=max(floor, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
+            rejoin_grace_s=max(floor, 10.0 / speedup),
             stream_stale_s=max(floor, 3.0 / speedup),
         )

@@ -77,3 +77,19 @@ def test_battery_critical_takes_the_uav_out_and_lands_it(tmp_path):
     assert "battery_critical" in report["uavs"][0]["failsafes"]
     assert report["uavs"][0]["state"] == "landed"
     assert report["victims"]["found"] == 2
+
+
+@pytest.mark.slow
+def test_every_link_lost_at_once_is_waited_for_not_the_end_of_the_mission(tmp_path):
+    """All links drop together for 8 simulated seconds (what a stall of the controller's own
+    loop looks like): the mission waits for them instead of ending as fleet_lost."""
+    both = (
+        "{kind: link_cut, vehicle: 1, from_s: 30, to_s: 38}\n"
+        "  - {kind: link_cut, vehicle: 2, from_s: 30, to_s: 38}"
+    )
+    code, report, events = _drill(tmp_path, both)
+    assert code == 0
+    lost = [e["uav"] for e in events if e["type"] == "link_lost"]
+    assert sorted(lost) == ["uav1", "uav2"]
+    assert report["end_reason"] == "victims" and report["victims"]["found"] == 2
+    assert [u["touchdown"] for u in report["uavs"]] == ["landed and disarmed"] * 2
