@@ -129,42 +129,32 @@ class SitlFleet:
         fleet = self.mission.fleet
         sysids = [e.sysid if e.sysid is not None else k + 1 for k, e in enumerate(fleet)]
         out: list[Instance] = []
-        if self.spec.kind == "ardupilot":
-            taken: set[int] = set()
-            for entry, sysid in zip(fleet, sysids, strict=True):
-                index = _free_ardupilot_index(taken)
-                taken.add(index)
-                base = 5760 + 10 * index
-                out.append(
-                    Instance(
-                        entry.id,
-                        sysid,
-                        index,
-                        root / entry.id,
-                        connect=f"tcp:127.0.0.1:{base}",
-                        perception=f"tcp:127.0.0.1:{base + 2}",
-                    )
-                )
-            return out
+        taken: set[int] = set()
         for entry, sysid in zip(fleet, sysids, strict=True):
-            index = sysid - 1  # PX4's startup script gives instance i system id i + 1
-            busy = [p for p in _px4_ports(index) if not _udp_free(p)]
-            if busy:
-                raise UserError(
-                    f"--sitl px4: instance {index} (system {sysid}, fleet entry {entry.id}) "
-                    f"needs udp ports {busy} on 127.0.0.1, which are in use"
-                )
-            out.append(
-                Instance(
-                    entry.id,
-                    sysid,
-                    index,
-                    root / entry.id,
-                    connect=f"udpin:127.0.0.1:{14540 + index}",
-                    perception=f"udpout:127.0.0.1:{18570 + index}",
-                )
-            )
+            index = self._instance_index(entry.id, sysid, taken)
+            taken.add(index)
+            if self.spec.kind == "ardupilot":
+                base = 5760 + 10 * index
+                connect, perception = f"tcp:127.0.0.1:{base}", f"tcp:127.0.0.1:{base + 2}"
+            else:
+                connect = f"udpin:127.0.0.1:{14540 + index}"
+                perception = f"udpout:127.0.0.1:{18570 + index}"
+            out.append(Instance(entry.id, sysid, index, root / entry.id, connect, perception))
         return out
+
+    def _instance_index(self, uav: str, sysid: int, taken: set[int]) -> int:
+        """ArduPilot: the first ``-I`` whose ports are free (``--sysid`` sets the id). PX4: its
+        startup script gives instance i system id i + 1, so the index follows the sysid."""
+        if self.spec.kind == "ardupilot":
+            return _free_ardupilot_index(taken)
+        index = sysid - 1
+        busy = [p for p in _px4_ports(index) if not _udp_free(p)]
+        if busy:
+            raise UserError(
+                f"--sitl px4: instance {index} (system {sysid}, fleet entry {uav}) "
+                f"needs udp ports {busy} on 127.0.0.1, which are in use"
+            )
+        return index
 
     # -- processes ------------------------------------------------------------------------
     async def _start(self, inst: Instance) -> asyncio.subprocess.Process:

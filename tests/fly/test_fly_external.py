@@ -38,6 +38,20 @@ def _stop(proc):
         proc.wait(5)
 
 
+def per_vehicle_missions(quickstart_copy):
+    """The quickstart as the mock runs it (no endpoints) and as the controller flies it (one
+    udpin port per vehicle), with the free base port of the two."""
+    base = free_udp_port_block(2)
+    plain = quickstart_copy(name="plain")
+    mission = quickstart_copy(
+        QUICK_FLEET.format(
+            a=f"connect: 'udpin:127.0.0.1:{base}'", b=f"connect: 'udpin:127.0.0.1:{base + 1}'"
+        ),
+        name="ext",
+    )
+    return plain, mission, base
+
+
 def _fly_ok(mission, tmp_path):
     logs = tmp_path / "logs"
     code = main(["fly", str(mission), "--logs", str(logs), "--no-live", "--speedup", "10"])
@@ -51,14 +65,7 @@ def _fly_ok(mission, tmp_path):
 
 @pytest.mark.slow
 def test_fly_per_vehicle_ports_of_a_separate_mock(quickstart_copy, tmp_path):
-    base = free_udp_port_block(2)
-    plain = quickstart_copy(name="plain")
-    mission = quickstart_copy(
-        QUICK_FLEET.format(
-            a=f"connect: 'udpin:127.0.0.1:{base}'", b=f"connect: 'udpin:127.0.0.1:{base + 1}'"
-        ),
-        name="ext",
-    )
+    plain, mission, base = per_vehicle_missions(quickstart_copy)
     proc = _mock(plain, "--count", "2", "--base-port", str(base))
     try:
         report = _fly_ok(mission, tmp_path)

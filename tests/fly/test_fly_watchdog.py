@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_mock.ports import free_udp_port_block
 from swarmctl.flight import FlyOptions, fly
 from swarmctl.flight.joint_step import JointSteps
 from swarmctl.records import read_events, read_tlog
 from tests.fly.conftest import MISSIONS
-from tests.fly.test_fly_external import QUICK_FLEET, _fly_ok, _mock, _stop
+from tests.fly.test_fly_external import _fly_ok, _mock, _stop, per_vehicle_missions
 
 STALL_S = 2.0
 
@@ -68,14 +67,7 @@ def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_co
     """PX4 and ArduPilot beat at 1 Hz of real time; a mock at speedup 10 beating at 0.1 Hz
     simulated does the same to the wall clock. Mode changes then take up to a second to show,
     and the setpoint stream must stay fed through them (takeoff to OFFBOARD, LAND)."""
-    base = free_udp_port_block(2)
-    plain = quickstart_copy(name="plain")
-    mission = quickstart_copy(
-        QUICK_FLEET.format(
-            a=f"connect: 'udpin:127.0.0.1:{base}'", b=f"connect: 'udpin:127.0.0.1:{base + 1}'"
-        ),
-        name="ext",
-    )
+    plain, mission, base = per_vehicle_missions(quickstart_copy)
     proc = _mock(plain, "--count", "2", "--base-port", str(base), "--heartbeat-hz", "0.1")
     try:
         report = _fly_ok(mission, tmp_path)
