@@ -148,7 +148,7 @@ class SitlFleet:
         if self.spec.kind == "ardupilot":
             return _free_ardupilot_index(taken)
         index = sysid - 1
-        busy = [p for p in _px4_ports(index) if not _udp_free(p)]
+        busy = [p for p in _px4_ports(index) if not _free(socket.SOCK_DGRAM, p)]
         if busy:
             raise UserError(
                 f"--sitl px4: instance {index} (system {sysid}, fleet entry {uav}) "
@@ -266,22 +266,14 @@ def _free_ardupilot_index(taken: set[int]) -> int:
         if index in taken:
             continue
         base = 5760 + 10 * index
-        if all(_tcp_free(p) for p in (base, base + 2, base + 3)):
+        if all(_free(socket.SOCK_STREAM, p) for p in (base, base + 2, base + 3)):
             return index
     raise UserError(f"--sitl ardupilot: no free instance ports among -I 0..{_MAX_INSTANCE - 1}")
 
 
-def _tcp_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
-
-
-def _udp_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+def _free(kind: socket.SocketKind, port: int) -> bool:
+    """Nothing is bound to ``port`` (TCP or UDP) on 127.0.0.1 now."""
+    with socket.socket(socket.AF_INET, kind) as s:
         try:
             s.bind(("127.0.0.1", port))
         except OSError:
