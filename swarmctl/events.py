@@ -82,6 +82,14 @@ class Waiting(Event):
 
 
 @dataclass(frozen=True)
+class Retry(Event):
+    TYPE: ClassVar[str] = "retry"
+    uav: str
+    call: str
+    reason: str
+
+
+@dataclass(frozen=True)
 class StreamRequest(Event):
     TYPE: ClassVar[str] = "stream_request"
     uav: str
@@ -197,6 +205,7 @@ EVENT_TYPES: dict[str, type[Event]] = {
         TakeOff,
         Landed,
         Waiting,
+        Retry,
         StreamRequest,
         Decision,
         Arrived,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import functools
+from collections.abc import Awaitable, Callable
 
 from swarmctl import events as ev
 from swarmctl.fleet.commands import CommandError
@@ -20,6 +21,9 @@ from swarmctl.planning.registry import make_planner
 #: takeoff is done when the altitude has stayed this close to the mission's for this many
 #: vehicle seconds (passing through the band on the way to another altitude does not count)
 TAKEOFF_TOLERANCE_M = 0.3
+#: vehicle seconds between attempts of a command the autopilot refused for now
+RETRY_WAIT_S = 1.0
+MAV_RESULT_TEMPORARILY_REJECTED = 1
 TAKEOFF_SETTLE_S = 1.0
 
 
@@ -113,6 +117,23 @@ class Preflight:
             planner.load(m.planner.qtable_in)
         return MissionEngine(config, planner)
 
+    async def _until_accepted(
+        self, u: Uav, command: Callable[[], Awaitable[None]], deadline: float
+    ) -> None:
+        """Run ``command`` again while the autopilot answers TEMPORARILY_REJECTED (a vehicle
+        still settling, a loop that stalled at start-up), until ``deadline``; anything else
+        (DENIED, FAILED, no ack) is final."""
+        loop = asyncio.get_running_loop()
+        while True:
+            try:
+                await command()
+                return
+            except CommandError as exc:
+                if exc.result != MAV_RESULT_TEMPORARILY_REJECTED or loop.time() >= deadline:
+                    raise
+                self.recorder.emit(ev.Retry(u.id, exc.call, str(exc)))
+                await asyncio.sleep(RETRY_WAIT_S / self.state.speedup)
+
     async def _prepare(self, u: Uav) -> None:
         """Ready, arm, take off, enter offboard: waits on what the autopilot says."""
         v, alt = u.vehicle, self.state.mission.flight.altitude_m
@@ -120,9 +141,17 @@ class Preflight:
         try:
             self.recorder.set_state(u, UavState.PREFLIGHT)
             await v.wait_ready(timing.setup_timeout_s)
-            await v.arm()
-            self.recorder.set_state(u, UavState.ARMED)
-            await v.takeoff(alt)
+            deadline = asyncio.get_running_loop().time() + timing.setup_timeout_s
+
+            async def arm_and_take_off() -> None:
+                # an armed vehicle left waiting disarms by itself (COM_DISARM_PRESLEEP and
+                # the like), and then refuses the takeoff for now: arm it again first
+                if not v.armed:
+                    await v.arm()
+                    self.recorder.set_state(u, UavState.ARMED)
+                await v.takeoff(alt)
+
+            await self._until_accepted(u, arm_and_take_off, deadline)
             self.recorder.set_state(u, UavState.TAKEOFF)
             if not await v.wait_altitude(
                 alt, TAKEOFF_TOLERANCE_M, timing.takeoff_timeout_s, TAKEOFF_SETTLE_S

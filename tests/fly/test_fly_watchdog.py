@@ -77,3 +77,41 @@ def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_co
     failsafes = [e for e in read_events(flight / "events.jsonl").events if e["type"] == "failsafe"]
     assert failsafes == []
     assert [u["touchdown"] for u in report["uavs"]] == ["landed and disarmed"] * 2
+
+
+async def test_a_loop_stalled_at_start_up_retries_the_refused_takeoff(tmp_path, monkeypatch):
+    """The event loop stalls 2.3 s (23 simulated s) between arming and takeoff: the vehicle
+    disarms by itself and refuses the takeoff for now (TEMPORARILY_REJECTED, as PX4 does when
+    disarmed); preflight arms again and the mission flies."""
+    import time
+
+    from swarmctl.fleet.vehicle import Vehicle
+
+    original = Vehicle.takeoff
+    stalled: list[str] = []
+
+    async def stalling_takeoff(self, altitude_m):
+        if not stalled:
+            stalled.append(self.name)
+            time.sleep(2.3)  # the whole loop stops, not just this coroutine
+        return await original(self, altitude_m)
+
+    monkeypatch.setattr(Vehicle, "takeoff", stalling_takeoff)
+    code = await fly(
+        FlyOptions(
+            mission_path=MISSIONS / "quickstart.yaml",
+            logs_dir=tmp_path,
+            live=False,
+            out=io.StringIO(),
+        )
+    )
+    assert code == 0
+    (flight,) = list(tmp_path.iterdir())
+    events = read_events(flight / "events.jsonl").events
+    retries = [e for e in events if e["type"] == "retry"]
+    assert (
+        retries and retries[0]["uav"] == "uav1" and "TEMPORARILY_REJECTED" in retries[0]["reason"]
+    )
+    report = json.loads((flight / "report.json").read_text())
+    assert report["victims"]["found"] == 2
+    assert [u["touchdown"] for u in report["uavs"]] == ["landed and disarmed"] * 2
