@@ -9,6 +9,7 @@ import time
 from collections.abc import Iterable
 
 from swarmctl import events as ev
+from swarmctl.fleet.commands import CommandError
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
@@ -143,20 +144,36 @@ class JointSteps:
         await self.reactions.ticking(asyncio.gather(*(self.reactions.touch_down(u) for u in uavs)))
 
     async def emergency_land(self) -> None:
-        """Ctrl-C or abort: every armed UAV holds where it is and is told to land; the stream
-        stays fed until LAND is confirmed (an unfed offboard stream is a failsafe of its own)."""
+        """Ctrl-C, abort or a fatal error: every armed UAV holds where it is and is told to land,
+        again and again until the autopilot confirms LAND or its link is gone (bounded by the
+        landing wait); the stream stays fed until then (an unfed offboard stream is a
+        failsafe of its own). Those that never confirmed are named in a ``failsafe`` event
+        ``land_unconfirmed``; the report's touchdown column says how each was left."""
         flying = [
             u for u in self.state.uavs.values() if u.vehicle.armed and u.state != UavState.LANDED
         ]
         for u in self.state.uavs.values():
             if u not in flying or u.failed:
                 u.vehicle.stop_stream()
-        await asyncio.wait_for(
-            self.reactions.ticking(
-                asyncio.gather(*(u.vehicle.land() for u in flying), return_exceptions=True)
-            ),
-            timeout=max(3.0, 2 * self.state.timing.heartbeat_timeout_s),
+        confirmed = await self.reactions.ticking(
+            asyncio.gather(*(self._land_until_confirmed(u) for u in flying))
         )
+        for u, ok in zip(flying, confirmed, strict=True):
+            if not ok:
+                self.reactions.failsafe(
+                    u, "land_unconfirmed", "no LAND confirmed before the controller left"
+                )
+
+    async def _land_until_confirmed(self, u: Uav) -> bool:
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + self.state.timing.land_timeout_s
+        while u.vehicle.link_ok and loop.time() < deadline:
+            try:
+                await u.vehicle.land()
+                return True
+            except (CommandError, TimeoutError):
+                await asyncio.sleep(self.state.timing.tick_s)
+        return False
 
     async def fly_to(
         self, targets: dict[str, Cell], capture: bool
