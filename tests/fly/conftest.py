@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import shutil
 from pathlib import Path
 
@@ -28,3 +29,36 @@ def quickstart_copy(tmp_path: Path):
         return path
 
     return write
+
+
+async def fly_quickstart(logs: Path) -> tuple[int, Path]:
+    """The quickstart on the embedded mock, quietly: (exit code, its record folder)."""
+    from swarmctl.flight import FlyOptions, fly
+
+    code = await fly(
+        FlyOptions(
+            mission_path=MISSIONS / "quickstart.yaml",
+            logs_dir=logs,
+            live=False,
+            out=io.StringIO(),
+        )
+    )
+    (flight,) = list(logs.iterdir())
+    return code, flight
+
+
+def told_to_land(tlog: Path) -> set[int]:
+    """Systems the controller sent DO_SET_MODE to PX4 LAND (main mode 4, sub mode 6)."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    from swarmctl.records import read_tlog
+
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    told = set()
+    for rec in read_tlog(tlog).records:
+        for m in parser.parse_buffer(rec.packet) or []:
+            if m.get_type() == "COMMAND_LONG" and m.command == 176 and m.get_srcSystem() == 255:
+                if (m.param2, m.param3) == (4, 6):
+                    told.add(m.target_system)
+    return told

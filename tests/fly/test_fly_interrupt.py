@@ -8,10 +8,8 @@ import subprocess
 import sys
 import time
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
-from swarmctl.records import read_events, read_tlog
-from tests.fly.conftest import MISSIONS
+from swarmctl.records import read_events
+from tests.fly.conftest import MISSIONS, told_to_land
 
 
 def test_ctrl_c_lands_closes_records_and_exits_130(tmp_path):
@@ -55,12 +53,4 @@ def test_ctrl_c_lands_closes_records_and_exits_130(tmp_path):
     assert report["end_reason"] == "interrupted"
     assert "# Mission report" in out
     # both UAVs were told to land: DO_SET_MODE to PX4 LAND (main 4, sub 6) on the wire
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
-    told = set()
-    for rec in read_tlog(flight / "flight.tlog").records:
-        for m in parser.parse_buffer(rec.packet) or []:
-            if m.get_type() == "COMMAND_LONG" and m.command == 176 and m.get_srcSystem() == 255:
-                if (m.param2, m.param3) == (4, 6):
-                    told.add(m.target_system)
-    assert told == {1, 2}
+    assert told_to_land(flight / "flight.tlog") == {1, 2}

@@ -4,17 +4,15 @@ offboard-loss failsafe acts; when the loop comes back the mission goes on."""
 from __future__ import annotations
 
 import asyncio
-import io
 import json
 
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.flight import FlyOptions, fly
 from swarmctl.flight.joint_step import JointSteps
 from swarmctl.records import read_events, read_tlog
-from tests.fly.conftest import MISSIONS
+from tests.fly.conftest import fly_quickstart
 from tests.fly.test_fly_external import _fly_ok, _mock, _stop, per_vehicle_missions
 
 STALL_S = 2.0
@@ -31,16 +29,8 @@ async def test_a_stalled_loop_stops_the_stream_and_the_autopilot_holds(tmp_path,
         return await original(self, targets, capture)
 
     monkeypatch.setattr(JointSteps, "fly_to", stalling)
-    code = await fly(
-        FlyOptions(
-            mission_path=MISSIONS / "quickstart.yaml",
-            logs_dir=tmp_path,
-            live=False,
-            out=io.StringIO(),
-        )
-    )
+    code, flight = await fly_quickstart(tmp_path)
     assert code == 0
-    (flight,) = list(tmp_path.iterdir())
     events = read_events(flight / "events.jsonl").events
     kinds = {(e["uav"], e["kind"]) for e in events if e["type"] == "failsafe"}
     assert {("uav1", "watchdog"), ("uav2", "watchdog")} <= kinds
@@ -97,16 +87,8 @@ async def test_a_loop_stalled_at_start_up_retries_the_refused_takeoff(tmp_path, 
         return await original(self, altitude_m)
 
     monkeypatch.setattr(Vehicle, "takeoff", stalling_takeoff)
-    code = await fly(
-        FlyOptions(
-            mission_path=MISSIONS / "quickstart.yaml",
-            logs_dir=tmp_path,
-            live=False,
-            out=io.StringIO(),
-        )
-    )
+    code, flight = await fly_quickstart(tmp_path)
     assert code == 0
-    (flight,) = list(tmp_path.iterdir())
     events = read_events(flight / "events.jsonl").events
     retries = [e for e in events if e["type"] == "retry"]
     assert (
