@@ -64,8 +64,12 @@ def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_co
     finally:
         _stop(proc)
     (flight,) = list((tmp_path / "logs").iterdir())
-    failsafes = [e for e in read_events(flight / "events.jsonl").events if e["type"] == "failsafe"]
-    assert failsafes == []
+    # no lapse of our stream: the watchdog never fired (at speedup 10 the mock's own 1 s
+    # offboard-loss timeout is 0.1 s of wall time, which a loaded machine can trip; that is
+    # the autopilot's failsafe acting, and the controller re-engages)
+    events = read_events(flight / "events.jsonl").events
+    watchdog = [e for e in events if e["type"] == "failsafe" and e["kind"] == "watchdog"]
+    assert watchdog == []
     assert [u["touchdown"] for u in report["uavs"]] == ["landed and disarmed"] * 2
 
 
