@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 from typing import IO
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
+from swarmctl.benchrun import BenchConfig, chosen_missions, run_bench
 from swarmctl.errors import UserError
 from swarmctl.executors import EXECUTORS, make_executor
 from swarmctl.planning.registry import ALGORITHMS
@@ -71,10 +71,7 @@ def _algorithms(text: str | None) -> tuple[str, ...]:
 
 def config_from_args(args: argparse.Namespace) -> BenchConfig:
     """Validate the flags into a :class:`BenchConfig`; every mistake is a one-line UserError."""
-    if args.suite and args.missions:
-        raise UserError("give either --suite or mission files, not both")
-    if not args.suite and not args.missions:
-        raise UserError("no missions: give MISSION.yaml files or --suite paper|tunnels")
+    missions = chosen_missions(args.suite, args.missions)
     for flag, value in (
         ("--runs", args.runs),
         ("--jobs", args.jobs),
@@ -84,13 +81,6 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
             raise UserError(f"{flag}: must be at least 1, got {value}")
     if args.seed < 0:
         raise UserError(f"--seed: must be >= 0, got {args.seed}")
-    if args.suite:
-        missions = tuple(suite_missions(args.suite))
-    else:
-        for path in args.missions:
-            if not path.is_file():
-                raise UserError(f"{path}: no such mission file")
-        missions = tuple(args.missions)
     for flag, path in (("--json", args.json), ("--csv", args.csv)):
         if path is not None and not path.resolve().parent.is_dir():
             raise UserError(f"{flag}: directory of {path} does not exist")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -303,6 +303,21 @@ def suite_dir() -> Path:
     """Where the bundled mission suites live: ``swarmctl/data/missions`` (a link to the
     repository's ``missions/`` in a checkout, real files in an installed wheel)."""
     return Path(__file__).resolve().parent / "data" / "missions"
+
+
+def chosen_missions(suite: str | None, files: Sequence[Path]) -> tuple[Path, ...]:
+    """The missions a command was given: a bundled suite or mission files, exactly one of the
+    two (``bench``, ``train``); every mistake is a one-line :class:`UserError`."""
+    if suite and files:
+        raise UserError("give either --suite or mission files, not both")
+    if suite:
+        return tuple(suite_missions(suite))
+    if not files:
+        raise UserError("no missions: give MISSION.yaml files or --suite paper|tunnels")
+    for path in files:
+        if not path.is_file():
+            raise UserError(f"{path}: no such mission file")
+    return tuple(files)
 
 
 def suite_missions(name: str) -> list[Path]:

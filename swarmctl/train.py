@@ -15,7 +15,7 @@ from pathlib import Path
 from statistics import mean
 
 from swarmctl.bench import Progress
-from swarmctl.benchrun import suite_missions
+from swarmctl.benchrun import chosen_missions
 from swarmctl.errors import UserError
 from swarmctl.planning.engine import STOP_WHEN
 from swarmctl.training import LEARNING_ALGORITHMS, TrainConfig, TrainResult, train
@@ -65,17 +65,7 @@ def _outputs(args: argparse.Namespace, several: bool) -> tuple[Path, Path, Path]
 
 
 def config_from_args(args: argparse.Namespace) -> TrainConfig:
-    if args.suite and args.missions:
-        raise UserError("give either --suite or mission files, not both")
-    if not args.suite and not args.missions:
-        raise UserError("no missions: give MISSION.yaml files or --suite NAME")
-    if args.suite:
-        missions = tuple(suite_missions(args.suite))
-    else:
-        for path in args.missions:
-            if not path.is_file():
-                raise UserError(f"{path}: no such mission file")
-        missions = tuple(args.missions)
+    missions = chosen_missions(args.suite, args.missions)
     return TrainConfig(
         missions=missions,
         algorithm=args.algorithm,

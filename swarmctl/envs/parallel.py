@@ -28,6 +28,13 @@ from swarmctl.planning.planner import Planner
 RENDER_MODES = ("rgb_array", "ansi")
 
 
+def checked_render_mode(render_mode: str | None) -> str | None:
+    """``render_mode`` if both environments can render it (or None), else ValueError."""
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(f"render_mode must be one of {RENDER_MODES} or None")
+    return render_mode
+
+
 class TunnelRescueParallelEnv(ParallelEnv):
     """The mission's UAVs as PettingZoo agents on the bench's engine, world and reward.
 
@@ -49,9 +56,7 @@ class TunnelRescueParallelEnv(ParallelEnv):
         stop_when: str = "explored",
         patch_radius: int = DEFAULT_PATCH_RADIUS,
     ) -> None:
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None")
-        self.render_mode = render_mode
+        self.render_mode = checked_render_mode(render_mode)
         self._stop_when = stop_when
         self._patch_radius = patch_radius
         self._load(RescueSim(mission, stop_when, patch_radius))

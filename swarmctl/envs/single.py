@@ -20,7 +20,7 @@ from gymnasium import spaces
 
 from swarmctl.envs import render
 from swarmctl.envs.core import DEFAULT_PATCH_RADIUS, RescueSim
-from swarmctl.envs.parallel import RENDER_MODES
+from swarmctl.envs.parallel import RENDER_MODES, checked_render_mode
 from swarmctl.mission import Mission
 
 
@@ -39,9 +39,7 @@ class TunnelRescueEnv(gym.Env):
         stop_when: str = "explored",
         patch_radius: int = DEFAULT_PATCH_RADIUS,
     ) -> None:
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None")
-        self.render_mode = render_mode
+        self.render_mode = checked_render_mode(render_mode)
         self.sim = RescueSim(mission, stop_when, patch_radius)
         n = len(self.sim.agents_all)
         rows, cols = self.sim.config.shape
