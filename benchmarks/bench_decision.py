@@ -20,7 +20,7 @@ import numpy as np
 
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import ALGORITHMS, make_planner
-from swarmctl.sensor import SensorModel
+from swarmctl.wire.sensor import SensorModel
 from swarmctl.world.generate import generate
 from swarmctl.world.truth import World
 

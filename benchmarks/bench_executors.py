@@ -15,8 +15,8 @@ import dataclasses
 import sys
 import time
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
-from swarmctl.executors import LocalExecutor, RayExecutor
+from swarmctl.bench.executors import LocalExecutor, RayExecutor
+from swarmctl.bench.runs import BenchConfig, run_bench, suite_missions
 from swarmctl.planning.registry import ALGORITHMS
 
 

@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from swarmctl.grid import ACTIONS
 from swarmctl.planning.paths import UNREACHABLE, distance_field, grid_graph, search
+from swarmctl.wire.grid import ACTIONS
 from swarmctl.world.generate import generate
 
 

@@ -13,7 +13,7 @@ import argparse
 import resource
 import sys
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_missions
+from swarmctl.bench.runs import BenchConfig, run_bench, suite_missions
 from swarmctl.planning.registry import ALGORITHMS
 
 TARGET_WALL_S = 30.0

@@ -25,10 +25,10 @@ from statistics import mean
 
 import numpy as np
 
+from swarmctl.bench.simulate import run_mission
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.qtable import load_tables
 from swarmctl.planning.registry import make_planner
-from swarmctl.simulate import run_mission
 
 Episode = tuple[int | None, int | None]  # (steps to all victims, steps to the whole map)
 SEED_STRIDE = 1000

@@ -9,7 +9,7 @@ every number in it comes from those runs:
 The tables are ``swarmctl bench``'s own; the statements about the paper's ordering are computed
 from the same document (``beats``: reached the metric in more runs, or in as many runs with a
 better mean; marked "within CI" when the two 95 % intervals overlap); issue 9's targets for
-``coordinated`` by :mod:`swarmctl.benchtargets`. The figure of steps per planner over every
+``coordinated`` by :mod:`swarmctl.bench.targets`. The figure of steps per planner over every
 scenario is written next to the document (``--figure``). ``tests/bench/test_published_results``
 checks that the committed document is this script's output for the committed JSON files.
 """
@@ -24,9 +24,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from swarmctl.benchout import markdown_tables
-from swarmctl.benchtargets import METRICS as TARGET_METRICS
-from swarmctl.benchtargets import suite_means, targets_table
+from swarmctl.bench.output import markdown_tables
+from swarmctl.bench.targets import METRICS as TARGET_METRICS
+from swarmctl.bench.targets import suite_means, targets_table
 
 OURS = "gwo-iql"
 COORDINATED = "coordinated"
@@ -355,7 +355,7 @@ def write_all(
     """The document and, next to it, its figure."""
     out.write_text(render(paper, date, commit, tunnels))
     if figure:
-        from swarmctl.benchfig import steps_figure
+        from swarmctl.bench.figures import steps_figure
 
         path = out.parent / FIGURE
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -20,10 +20,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main as swarmctl
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
-from swarmctl.simulate import run_mission
 
 QUICKSTART = Path(__file__).resolve().parents[1] / "missions" / "quickstart.yaml"
 

@@ -126,8 +126,10 @@ def main(argv: list[str] | None = None) -> int:
             continue
         save_movingai(map_path, blocked)
         yaml_path.write_text(text)
-        print(f"{name}: {blocked.shape[0]}x{blocked.shape[1]}, {int((~blocked).sum())} free, "
-              f"{len(starts)} UAVs, {len(victims)} victims")
+        print(
+            f"{name}: {blocked.shape[0]}x{blocked.shape[1]}, {int((~blocked).sum())} free, "
+            f"{len(starts)} UAVs, {len(victims)} victims"
+        )
     if stale:
         print(f"stale missions (re-run without --check): {', '.join(stale)}", file=sys.stderr)
         return 1

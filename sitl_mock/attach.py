@@ -43,9 +43,9 @@ from sitl_mock.perception import (
     heartbeat,
 )
 from swarmctl.errors import UserError
-from swarmctl.fleet.endpoint import Endpoint, parse_endpoint
-from swarmctl.fleet.transports import Peer, Transport, make_transport
-from swarmctl.grid import Cell
+from swarmctl.wire.endpoint import Endpoint, parse_endpoint
+from swarmctl.wire.grid import Cell
+from swarmctl.wire.transports import Peer, Transport, make_transport
 
 #: the vehicle's autopilot component, which reports its position
 _AUTOPILOT_COMPONENT = 1

@@ -124,7 +124,7 @@ def config_from_args(args: argparse.Namespace) -> MockConfig:
         mission = load_mission(args.mission)
     key = None
     if args.signing_key_file:
-        from swarmctl.fleet.signing import load_key
+        from swarmctl.wire.signing import load_key
 
         key = load_key(args.signing_key_file)
     faults = None

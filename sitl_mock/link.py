@@ -13,7 +13,7 @@ from typing import Any, Protocol
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_mock.signing import split_frames
-from swarmctl.fleet.signing import signing_timestamp
+from swarmctl.wire.signing import signing_timestamp
 
 Address = tuple[str, int]
 

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sitl_mock import kinematics
-from swarmctl.grid import ned_to_cell
+from swarmctl.wire.grid import ned_to_cell
 
 if TYPE_CHECKING:
     from sitl_mock.vehicle import Vehicle

@@ -1,7 +1,7 @@
 """The tunnel world as a companion computer sees it: perception published over MAVLink.
 
 Each vehicle's perception comes from component 191 (``MAV_COMP_ID_ONBOARD_COMPUTER``) of its
-system, exactly as ``docs/architecture.md`` fixes it and ``swarmctl.perception`` decodes it:
+system, exactly as ``docs/architecture.md`` fixes it and ``swarmctl.flight.perception`` decodes it:
 
 * HEARTBEAT (type 18 onboard controller, autopilot 8 invalid) at 1 Hz;
 * at ``rate_hz`` (simulated time), from the cell the vehicle is in: one LANDING_TARGET per victim
@@ -24,8 +24,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from swarmctl.grid import Cell, cell_to_ned, ned_to_cell
-from swarmctl.sensor import MAX_SECTORS, SENSOR_TYPE_LASER, Observation, SensorModel
+from swarmctl.wire.grid import Cell, cell_to_ned, ned_to_cell
+from swarmctl.wire.sensor import MAX_SECTORS, SENSOR_TYPE_LASER, Observation, SensorModel
 
 #: ``MAV_COMP_ID_ONBOARD_COMPUTER``: the companion that publishes perception.
 PERCEPTION_COMPONENT = mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER

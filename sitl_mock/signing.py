@@ -1,6 +1,6 @@
 """MAVLink 2 signing for the vehicles: frame splitting and the incoming guard.
 
-Key files are read by ``swarmctl.fleet.signing.load_key`` and the signing clock is its
+Key files are read by ``swarmctl.wire.signing.load_key`` and the signing clock is its
 ``signing_timestamp``: the mock and the controller accept the same key files.
 
 The guard checks each frame before it is decoded: MAVLink 1 frames, unsigned frames, frames
@@ -14,7 +14,7 @@ from __future__ import annotations
 import hashlib
 import struct
 
-from swarmctl.fleet.signing import signing_timestamp
+from swarmctl.wire.signing import signing_timestamp
 
 _V1, _V2 = 0xFE, 0xFD
 _SIGNED = 0x01

@@ -31,7 +31,7 @@ from sitl_mock.params import ParamStore
 from sitl_mock.signing import SigningGuard
 from sitl_mock.streams import GPS_GLOBAL_ORIGIN, HOME_POSITION, StreamTable
 from sitl_mock.telemetry import Telemetry
-from swarmctl.grid import Cell
+from swarmctl.wire.grid import Cell
 
 _MIN_LIMIT, _MAX_LIMIT = 0.01, 1000.0  # kinematic limits the model accepts (SI units)
 #: simulated seconds a rebooting vehicle is silent (the mock's choice: a SITL process restart)

@@ -15,11 +15,23 @@ from swarmctl.errors import UserError
 
 #: subcommand -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "fly": ("swarmctl.fly", "fly a mission with MAVLink vehicles (embedded mock by default)"),
-    "bench": ("swarmctl.bench", "run planners headless on missions and print the paper's tables"),
-    "replay": ("swarmctl.replay", "debrief a recorded flight: timeline, figures, re-broadcast"),
-    "train": ("swarmctl.train", "fly a learner over repeated missions, carrying its Q-tables"),
-    "sweep": ("swarmctl.sweep", "run a grid of planner, map, fleet and sensor settings"),
+    "fly": (
+        "swarmctl.flight.command",
+        "fly a mission with MAVLink vehicles (embedded mock by default)",
+    ),
+    "bench": (
+        "swarmctl.bench.command",
+        "run planners headless on missions and print the paper's tables",
+    ),
+    "replay": (
+        "swarmctl.debrief.command",
+        "debrief a recorded flight: timeline, figures, re-broadcast",
+    ),
+    "train": (
+        "swarmctl.training.command",
+        "fly a learner over repeated missions, carrying its Q-tables",
+    ),
+    "sweep": ("swarmctl.bench.sweep", "run a grid of planner, map, fleet and sensor settings"),
 }
 
 

@@ -18,9 +18,9 @@ import numpy as np
 import yaml
 
 from swarmctl.errors import MapError, MissionError, UserError
-from swarmctl.fleet.endpoint import parse_endpoint
-from swarmctl.grid import Cell, in_bounds
-from swarmctl.sensor import MAX_SECTORS, SensorModel
+from swarmctl.wire.endpoint import parse_endpoint
+from swarmctl.wire.grid import Cell, in_bounds
+from swarmctl.wire.sensor import MAX_SECTORS, SensorModel
 from swarmctl.world.generate import KINDS, generate, param_names
 from swarmctl.world.hazards import Collapse, Fire, Hazard, Smoke
 from swarmctl.world.maps import load_movingai
@@ -328,7 +328,7 @@ def _string(doc: _Doc, value: object, path: KeyPath) -> str:
 
 
 def _endpoint(doc: _Doc, value: object, path: KeyPath) -> str:
-    """A MAVLink connection string that ``swarmctl.fleet.endpoint`` can parse."""
+    """A MAVLink connection string that ``swarmctl.wire.endpoint`` can parse."""
     text = _string(doc, value, path)
     try:
         parse_endpoint(text)

@@ -2,7 +2,7 @@
 actions that come from outside (a learner, a random agent, a wrapped planner).
 
 Nothing here re-implements the mission: the engine makes the actions admissible and reserved
-and scores them with Eq. 20, and ``swarmctl.simulate`` executes them on the truth exactly as
+and scores them with Eq. 20, and ``swarmctl.bench.simulate`` executes them on the truth exactly as
 ``swarmctl bench`` does (hazard failures before each decision, moves into a cell blocked at
 that time not executed). The only new piece is :class:`ActionPlanner`, a planner whose
 proposals are the actions handed to :meth:`RescueSim.step` and which collects the rewards the
@@ -17,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from swarmctl.grid import ACTIONS, N_ACTIONS, Cell
+from swarmctl.bench.simulate import engine_config, execute_moves, fail_in_hazards
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.belief import BLOCKED, FREE
 from swarmctl.planning.engine import MissionEngine
 from swarmctl.planning.planner import Planner
 from swarmctl.planning.view import PlannerView
-from swarmctl.simulate import engine_config, execute_moves, fail_in_hazards
+from swarmctl.wire.grid import ACTIONS, N_ACTIONS, Cell
 
 #: ``done_reason`` values of the engine that end the episode as a termination; any other
 #: (``max_steps``) is a truncation.
@@ -33,7 +33,7 @@ DEFAULT_PATCH_RADIUS = 2
 
 def default_mission_path() -> Path:
     """The bundled quickstart mission: a small twin-bore tunnel, two UAVs, two victims."""
-    from swarmctl.benchrun import suite_dir
+    from swarmctl.bench.runs import suite_dir
 
     return suite_dir() / "quickstart.yaml"
 

@@ -9,12 +9,12 @@ ArduPilot.
 from __future__ import annotations
 
 from swarmctl.fleet.commands import CommandError
-from swarmctl.fleet.endpoint import Endpoint, parse_endpoint
 from swarmctl.fleet.flavours import ARDUPILOT, PX4, Flavour, flavour_for
 from swarmctl.fleet.fleet import Fleet, FleetConfig, VehicleSpec
 from swarmctl.fleet.link import Link, LinkConfig, LinkStats
-from swarmctl.fleet.signing import SigningConfig, load_key
 from swarmctl.fleet.vehicle import Vehicle, VehicleConfig, VehicleTimeoutError
+from swarmctl.wire.endpoint import Endpoint, parse_endpoint
+from swarmctl.wire.signing import SigningConfig, load_key
 
 __all__ = [
     "ARDUPILOT",

@@ -20,14 +20,14 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.errors import UserError
-from swarmctl.fleet.endpoint import Endpoint, parse_endpoint
 from swarmctl.fleet.flavours import FLAVOURS, flavour_for
 from swarmctl.fleet.link import MAV_AUTOPILOT_INVALID, Link, LinkConfig
 from swarmctl.fleet.setpoints import StreamClock
-from swarmctl.fleet.signing import SigningConfig
 from swarmctl.fleet.vehicle import Vehicle, VehicleConfig
-from swarmctl.grid import Cell
 from swarmctl.records import TlogWriter
+from swarmctl.wire.endpoint import Endpoint, parse_endpoint
+from swarmctl.wire.grid import Cell
+from swarmctl.wire.signing import SigningConfig
 
 _POLL_S = 0.02
 

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.fleet import signing
-from swarmctl.fleet.endpoint import Endpoint, parse_endpoint
-from swarmctl.fleet.transports import Peer, make_transport
 from swarmctl.records import TlogWriter
+from swarmctl.wire import signing
+from swarmctl.wire.endpoint import Endpoint, parse_endpoint
+from swarmctl.wire.transports import Peer, make_transport
 
 Handler = Callable[[mavlink.MAVLink_message], None]
 

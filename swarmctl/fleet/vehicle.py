@@ -21,14 +21,14 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl import grid
 from swarmctl.fleet import commands
 from swarmctl.fleet.commands import Commander, CommandError
 from swarmctl.fleet.flavours import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Flavour, flavour_for
 from swarmctl.fleet.link import MAV_AUTOPILOT_INVALID, Link
 from swarmctl.fleet.setpoints import SetpointStream, StreamClock, Target
 from swarmctl.fleet.streams import StreamKeeper, StreamStatus
-from swarmctl.grid import Cell
+from swarmctl.wire import grid
+from swarmctl.wire.grid import Cell
 
 log = logging.getLogger(__name__)
 

@@ -10,14 +10,14 @@ from collections.abc import Iterable
 
 from swarmctl import events as ev
 from swarmctl.fleet.commands import CommandError
+from swarmctl.flight.homing import home_moves
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import DOWN_OR_GOING, Uav, UavState
-from swarmctl.grid import Cell, action_between, cell_to_ned
-from swarmctl.homing import home_moves
 from swarmctl.planning.belief import FREE
-from swarmctl.sensor import Observation
+from swarmctl.wire.grid import Cell, action_between, cell_to_ned
+from swarmctl.wire.sensor import Observation
 
 #: joint steps in a row that may try to bring a wholly lost fleet back before it is lost
 _REJOIN_ATTEMPTS = 5

@@ -17,18 +17,18 @@ import asyncio
 import contextlib
 from pathlib import Path
 
-from swarmctl.feedforward import FeedForward
 from swarmctl.fleet.vehicle import Vehicle
+from swarmctl.flight.feedforward import FeedForward
 from swarmctl.flight.joint_step import JointSteps
+from swarmctl.flight.liveview import LiveView
 from swarmctl.flight.options import FlyOptions, LoopTiming
+from swarmctl.flight.perception import PerceptionDecoder
 from swarmctl.flight.preflight import Preflight
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder, stdout
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import MissionAborted, Uav
-from swarmctl.liveview import LiveView
 from swarmctl.mission import Mission
-from swarmctl.perception import PerceptionDecoder
 from swarmctl.records import EventLog
 
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
-from swarmctl.feedforward import DEFAULT_TAPER_M
+from swarmctl.flight.feedforward import DEFAULT_TAPER_M
 
 if TYPE_CHECKING:
     from swarmctl.flight.sitl import SitlSpec

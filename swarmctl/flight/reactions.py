@@ -18,8 +18,8 @@ from swarmctl.fleet.commands import CommandError
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import DOWN_OR_GOING, FLYING, Fail, Lose, Uav, UavState
-from swarmctl.grid import Cell
 from swarmctl.planning.belief import BLOCKED, FREE
+from swarmctl.wire.grid import Cell
 
 T = TypeVar("T")
 

@@ -9,10 +9,10 @@ from typing import TextIO
 
 from swarmctl import events as ev
 from swarmctl.errors import UserError
+from swarmctl.flight.liveview import Snapshot, UavRow
+from swarmctl.flight.report import UavFigures, build_report, render_markdown, write_report
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import Uav, UavState
-from swarmctl.liveview import Snapshot, UavRow
-from swarmctl.report import UavFigures, build_report, render_markdown, write_report
 
 
 class Recorder:

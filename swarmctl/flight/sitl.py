@@ -224,7 +224,7 @@ class SitlFleet:
 
     async def _attach(self) -> None:
         from sitl_mock.attach import Attachment
-        from swarmctl.fleet.endpoint import parse_endpoint
+        from swarmctl.wire.endpoint import parse_endpoint
 
         notes = self._exit.enter_context(
             open(self.instances[0].folder.parent / "perception.log", "a", encoding="utf-8")

@@ -7,15 +7,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from swarmctl.feedforward import FeedForward
+from swarmctl.flight.feedforward import FeedForward
+from swarmctl.flight.liveview import LiveView
 from swarmctl.flight.options import FlyOptions, LoopTiming
 from swarmctl.flight.tasks import FlightTasks
 from swarmctl.flight.uav import Uav
-from swarmctl.grid import Cell
-from swarmctl.liveview import LiveView
 from swarmctl.mission import Mission
 from swarmctl.planning.engine import MissionEngine
 from swarmctl.records import EventLog
+from swarmctl.wire.grid import Cell
 
 #: coverage milestones reported as events (percent of the mission map's reachable cells)
 COVERAGE_MILESTONES = (25, 50, 75, 100)

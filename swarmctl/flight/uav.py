@@ -7,9 +7,9 @@ import enum
 from dataclasses import dataclass, field
 
 from swarmctl.fleet.vehicle import Vehicle
-from swarmctl.grid import Cell
-from swarmctl.perception import PerceptionDecoder
-from swarmctl.sensor import Observation
+from swarmctl.flight.perception import PerceptionDecoder
+from swarmctl.wire.grid import Cell
+from swarmctl.wire.sensor import Observation
 
 
 class MissionAborted(Exception):

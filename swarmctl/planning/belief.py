@@ -1,6 +1,6 @@
 """The fleet's shared occupancy belief (the command-centre map of the paper, 5.1).
 
-Built only from :class:`~swarmctl.sensor.Observation` scans, with the same inverse sensor model
+Built only from :class:`~swarmctl.wire.sensor.Observation` scans, with the same inverse sensor model
 in bench and in fly, so both drivers hold the same map. The latest observation of a cell wins
 (a collapse turns a known-free cell blocked). Which cells a (cell, scan) pair shows is computed
 once and cached, since UAVs revisit cells and bench runs repeat the same scans.
@@ -12,10 +12,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from swarmctl.grid import Cell
-from swarmctl.planning.frontier import BLOCKED, FREE, UNKNOWN, FrontierSet
+from swarmctl.planning.frontier_cells import BLOCKED, FREE, UNKNOWN, FrontierSet
 from swarmctl.planning.paths import PathFinder, grid_graph
-from swarmctl.sensor import Observation, Scan, SensorModel, observed_cells
+from swarmctl.wire.grid import Cell
+from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells
 
 __all__ = ["BLOCKED", "FREE", "UNKNOWN", "BeliefMap"]
 

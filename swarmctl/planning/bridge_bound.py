@@ -17,7 +17,7 @@ import math
 import numpy as np
 from scipy.sparse import csr_matrix
 
-from swarmctl.grid import ACTIONS, move_allowed
+from swarmctl.wire.grid import ACTIONS, move_allowed
 
 
 def bridge_bound(

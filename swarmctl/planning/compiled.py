@@ -22,7 +22,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
-from swarmctl.grid import ACTIONS
+from swarmctl.wire.grid import ACTIONS
 
 #: the four edge directions in ``GridGraph.faces`` order (N, E, S, W) and their opposites
 _FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))

@@ -13,13 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from swarmctl.grid import Cell, apply_action
 from swarmctl.planning.belief import BeliefMap
 from swarmctl.planning.planner import Planner
 from swarmctl.planning.reservations import resolve
 from swarmctl.planning.reward import RewardParams, step_reward
 from swarmctl.planning.view import PlannerView
-from swarmctl.sensor import Observation, SensorModel
+from swarmctl.wire.grid import Cell, apply_action
+from swarmctl.wire.sensor import Observation, SensorModel
 
 STOP_WHEN = ("explored", "victims")
 

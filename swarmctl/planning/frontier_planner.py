@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from swarmctl.grid import Cell, action_between
 from swarmctl.planning.navigation import Goal, Navigator
 from swarmctl.planning.planner import Planner
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import Cell, action_between
 
 
 class FrontierPlanner(Planner):

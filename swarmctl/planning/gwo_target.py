@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarmctl.planning.gwo import optimize
+from swarmctl.planning.grey_wolf import optimize
 from swarmctl.planning.navigation import Goal
 from swarmctl.planning.params import require
 from swarmctl.planning.scoring import (

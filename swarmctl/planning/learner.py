@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from swarmctl.errors import UserError
-from swarmctl.grid import N_ACTIONS, action_between, apply_action
 from swarmctl.planning.frontier_planner import FrontierPlanner
 from swarmctl.planning.params import require
 from swarmctl.planning.qtable import QTable, load_tables, save_tables
 from swarmctl.planning.reward import RewardParams
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import N_ACTIONS, action_between, apply_action
 
 
 @dataclass(frozen=True)

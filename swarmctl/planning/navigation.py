@@ -12,9 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from swarmctl.grid import Cell
 from swarmctl.planning.paths import SearchResult
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import Cell
 
 #: (frontier cell, path distance to its approach cell, approach cell), flat indices
 Goal = tuple[int, int, int]

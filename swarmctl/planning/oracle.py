@@ -38,11 +38,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.sparse.csgraph import minimum_spanning_tree
 
-from swarmctl.grid import ACTIONS, Cell, move_allowed
 from swarmctl.planning.bridge_bound import bridge_bound
 from swarmctl.planning.paths import UNREACHABLE, distance_field
 from swarmctl.planning.victim_bound import EXACT_VICTIMS, victim_relaxation
-from swarmctl.sensor import SensorModel, visible_free_cells
+from swarmctl.wire.grid import ACTIONS, Cell, move_allowed
+from swarmctl.wire.sensor import SensorModel, visible_free_cells
 
 if TYPE_CHECKING:
     from swarmctl.world import World

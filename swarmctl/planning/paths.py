@@ -17,8 +17,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from swarmctl.grid import ACTIONS, Cell
 from swarmctl.planning.compiled import CompiledGrid, Tree, nearest_goals
+from swarmctl.wire.grid import ACTIONS, Cell
 
 UNREACHABLE = -1
 

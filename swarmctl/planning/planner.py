@@ -6,8 +6,8 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from swarmctl.errors import UserError
-from swarmctl.grid import Cell
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import Cell
 
 
 class Planner:

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from swarmctl.errors import UserError
-from swarmctl.grid import N_ACTIONS
+from swarmctl.wire.grid import N_ACTIONS
 
 
 class QTable:

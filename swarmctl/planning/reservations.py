@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from swarmctl.grid import Cell
+from swarmctl.wire.grid import Cell
 
 
 def _crosses(a0: Cell, a1: Cell, b0: Cell, b1: Cell) -> bool:

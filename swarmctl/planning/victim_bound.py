@@ -16,8 +16,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from swarmctl.grid import Cell
 from swarmctl.planning.paths import UNREACHABLE, distance_field
+from swarmctl.wire.grid import Cell
 
 #: exact up to this many victims (2^k subsets, 3^k for the split over UAVs)
 EXACT_VICTIMS = 8

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from swarmctl.grid import Cell
 from swarmctl.planning.belief import BeliefMap
+from swarmctl.wire.grid import Cell
 
 
 @dataclass(frozen=True)

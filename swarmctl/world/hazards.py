@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarmctl.grid import Cell, in_bounds
 from swarmctl.planning.paths import UNREACHABLE, distance_field
+from swarmctl.wire.grid import Cell, in_bounds
 
 
 @dataclass(frozen=True)

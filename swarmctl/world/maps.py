@@ -2,7 +2,7 @@
 
 A file is four header lines (``type octile``, ``height H``, ``width W``, ``map``) and then H rows
 of W characters. Row 0 of the file is grid row 0 (the southmost row in swarmctl's frame; see
-``swarmctl.grid``). Free characters: ``.`` ``G`` ``S``; blocked: ``@`` ``O`` ``T`` ``W`` (a UAV
+``swarmctl.wire.grid``). Free characters: ``.`` ``G`` ``S``; blocked: ``@`` ``O`` ``T`` ``W`` (a UAV
 cannot stop in a tree or over water in a tunnel, so both are walls here).
 
 Maps, loaded or generated, are at most ``MAX_SIDE_CELLS`` a side and ``MAX_CELLS`` in all

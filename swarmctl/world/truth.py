@@ -10,9 +10,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from swarmctl.grid import Cell, in_bounds
 from swarmctl.planning.paths import UNREACHABLE, distance_field
-from swarmctl.sensor import Observation, SensorModel, observed_cells, scan
+from swarmctl.wire.grid import Cell, in_bounds
+from swarmctl.wire.sensor import Observation, SensorModel, observed_cells, scan
 from swarmctl.world.hazards import Hazard, HazardSchedule
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import BenchConfig, BenchResult, LowerBound, RunRecord, ScenarioRuns
+from swarmctl.bench.runs import BenchConfig, BenchResult, LowerBound, RunRecord, ScenarioRuns
 
 
 def record(

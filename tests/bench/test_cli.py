@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import BenchConfig, run_bench
+from swarmctl.bench.runs import BenchConfig, run_bench
 from swarmctl.cli import main
 from swarmctl.world.generate import generate
 

@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.executors import LocalExecutor, RayExecutor
+from swarmctl.bench.runs import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.sweep import run_sweep
+from swarmctl.bench.sweepspec import load_sweep
 from swarmctl.cli import main
-from swarmctl.executors import LocalExecutor, RayExecutor
-from swarmctl.sweep import run_sweep
-from swarmctl.sweepspec import load_sweep
 
 CONFIG = BenchConfig(
     missions=(suite_dir() / "quickstart.yaml", suite_dir() / "paper" / "maze-1.yaml"),

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from swarmctl.benchfig import write_figures
-from swarmctl.benchout import markdown_tables, summary_doc, write_csv
+from swarmctl.bench.figures import write_figures
+from swarmctl.bench.output import markdown_tables, summary_doc, write_csv
 
 SUMMARY_KEYS = {"mean", "ci95", "runs"}
 

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import io
 
-from swarmctl.bench import Progress
+from swarmctl.bench.command import Progress
 
 
 class _Tty(io.StringIO):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from swarmctl.stats import mean_ci95, summarize
+from swarmctl.bench.stats import mean_ci95, summarize
 
 T_975_DF4 = 2.7764451051977934  # Student t quantile, 97.5 %, 4 degrees of freedom (tables)
 

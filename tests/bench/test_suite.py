@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from swarmctl.benchrun import suite_dir, suite_missions
+from swarmctl.bench.runs import suite_dir, suite_missions
 from swarmctl.mission import load_mission
 
 

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.runs import BenchConfig, run_bench, suite_dir
 from swarmctl.cli import main
 
 QUICK = suite_dir() / "quickstart.yaml"

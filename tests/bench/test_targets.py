@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import pytest
 
-from swarmctl.benchtargets import metric_targets, suite_means, targets_table
+from swarmctl.bench.targets import metric_targets, suite_means, targets_table
 
 
 def _doc(means: dict[str, list[float | None]], bounds: list[int]) -> dict:

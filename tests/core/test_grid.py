@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from swarmctl import grid
+from swarmctl.wire import grid
 
 
 def test_actions_are_stay_then_eight_neighbours_clockwise_from_north():

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from swarmctl import sensor
+from swarmctl.wire import sensor
 
 
 def _corridor() -> np.ndarray:

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-from swarmctl.benchrun import suite_dir
+from swarmctl.bench.runs import suite_dir
 from swarmctl.envs import TunnelRescueParallelEnv
-from swarmctl.grid import N_ACTIONS, apply_action
 from swarmctl.planning.reward import RewardParams
+from swarmctl.wire.grid import N_ACTIONS, apply_action
 
 MISSIONS = suite_dir()
 

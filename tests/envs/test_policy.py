@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.runs import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.simulate import run_mission
 from swarmctl.envs import PlannerPolicy, TunnelRescueParallelEnv
 from swarmctl.planning.qtable import load_tables
-from swarmctl.simulate import run_mission
 
 MISSIONS = (suite_dir() / "quickstart.yaml", suite_dir() / "tunnel-fire.yaml")
 ALGORITHMS = ("gwo-iql", "random", "cme", "iql")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from swarmctl.benchrun import suite_dir
+from swarmctl.bench.runs import suite_dir
 from swarmctl.envs import TunnelRescueEnv, TunnelRescueParallelEnv
 from swarmctl.envs.single import ENV_ID
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import suite_dir
+from swarmctl.bench.runs import suite_dir
 from swarmctl.envs import TunnelRescueParallelEnv
 from swarmctl.envs.worlds import world_mission
 from swarmctl.world.generate import generate

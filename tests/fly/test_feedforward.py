@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from swarmctl.feedforward import FeedForward
+from swarmctl.flight.feedforward import FeedForward
 
 
 def test_full_speed_beyond_the_taper_along_the_move():

@@ -12,10 +12,10 @@ os.environ.setdefault("MAVLINK20", "1")
 import pytest
 from pymavlink import mavutil
 
+from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
-from swarmctl.simulate import run_mission
 from tests.fly.conftest import MISSIONS
 from tests.fly.moves import max_overshoot_m
 

@@ -13,9 +13,9 @@ import pytest
 from pymavlink import mavutil
 
 from swarmctl.cli import main
-from swarmctl.grid import ned_to_cell
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
+from swarmctl.wire.grid import ned_to_cell
 from tests.fly.conftest import MISSIONS
 
 COLLAPSE = MISSIONS / "tunnel-collapse.yaml"

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main
 from swarmctl.mission import load_mission
 from swarmctl.planning.qtable import load_tables
 from swarmctl.records import iter_events, read_events
-from swarmctl.simulate import run_mission
 
 PLANNER = "planner: {algorithm: gwo-iql, seed: 0}"
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarmctl.grid import move_allowed
-from swarmctl.homing import home_moves, reachable_home
+from swarmctl.flight.homing import home_moves, reachable_home
+from swarmctl.wire.grid import move_allowed
 
 
 def _corridor() -> np.ndarray:

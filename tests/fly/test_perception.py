@@ -9,9 +9,9 @@ os.environ.setdefault("MAVLINK20", "1")
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.grid import cell_to_ned
-from swarmctl.perception import PerceptionDecoder
-from swarmctl.sensor import SensorModel, observed_cells, scan
+from swarmctl.flight.perception import PerceptionDecoder
+from swarmctl.wire.grid import cell_to_ned
+from swarmctl.wire.sensor import SensorModel, observed_cells, scan
 
 MODEL = SensorModel(range_cells=2, cell_size_m=2.0)
 SHAPE = (8, 10)

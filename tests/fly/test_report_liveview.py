@@ -5,9 +5,9 @@ from __future__ import annotations
 import io
 import json
 
-from swarmctl.liveview import LiveView, LiveViewConfig, Snapshot, UavRow
+from swarmctl.flight.liveview import LiveView, LiveViewConfig, Snapshot, UavRow
+from swarmctl.flight.report import UavFigures, build_report, write_report
 from swarmctl.records import EventLog, read_events
-from swarmctl.report import UavFigures, build_report, write_report
 
 
 def _flight_events(path):

@@ -524,7 +524,9 @@ def test_fly_refuses_with_one_line(tmp_path, capsys, case):
     "case_id", ["billion-laughs", "maze-100001", "map-50-mb-row", "not-utf8", "start-on-wall"]
 )
 def test_bench_refuses_the_same_inputs_with_the_same_line(tmp_path, capsys, case_id):
-    importlib.import_module("swarmctl.benchout")  # bench.run's own import, kept out of the timing
+    importlib.import_module(
+        "swarmctl.bench.output"
+    )  # bench.run's own import, kept out of the timing
     case = next(c for c in CASES if c.id == case_id)
     _write(tmp_path, case.files)
     m = tmp_path / "m.yaml"

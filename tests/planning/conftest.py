@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmctl.grid import move_allowed
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
-from swarmctl.sensor import SensorModel
+from swarmctl.wire.grid import move_allowed
+from swarmctl.wire.sensor import SensorModel
 from swarmctl.world import World, generate
 
 SENSOR = SensorModel(range_cells=1.0, cell_size_m=2.0)

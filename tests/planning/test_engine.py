@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from swarmctl.errors import UserError
-from swarmctl.grid import move_allowed
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.oracle import lower_bounds
 from swarmctl.planning.registry import ALGORITHMS, make_planner
+from swarmctl.wire.grid import move_allowed
 
 from .conftest import SENSOR, drive
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from swarmctl.errors import UserError
-from swarmctl.planning.gwo import a_coefficient, coefficients, gwo_step, optimize
+from swarmctl.planning.grey_wolf import a_coefficient, coefficients, gwo_step, optimize
 from swarmctl.planning.qtable import QTable, load_tables, save_tables
 
 

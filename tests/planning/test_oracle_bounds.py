@@ -8,7 +8,6 @@ import itertools
 import numpy as np
 import pytest
 
-from swarmctl.grid import ACTIONS, move_allowed
 from swarmctl.planning.bridge_bound import bridge_bound
 from swarmctl.planning.oracle import (
     SeenFrom,
@@ -17,7 +16,8 @@ from swarmctl.planning.oracle import (
     reveal_bound,
     tree_bound,
 )
-from swarmctl.sensor import visible_free_cells
+from swarmctl.wire.grid import ACTIONS, move_allowed
+from swarmctl.wire.sensor import visible_free_cells
 from swarmctl.world import World, generate
 
 from .conftest import SENSOR, parse

@@ -3,7 +3,7 @@ from __future__ import annotations
 import numpy as np
 
 from swarmctl.planning.belief import FREE, BeliefMap
-from swarmctl.planning.frontier import frontier_mask
+from swarmctl.planning.frontier_cells import frontier_mask
 from swarmctl.planning.paths import UNREACHABLE, distance_field, grid_graph, search
 from swarmctl.world import World, generate
 

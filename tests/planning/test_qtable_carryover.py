@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-from swarmctl.grid import action_between
+from swarmctl.bench.simulate import run_mission
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.paths import grid_graph
 from swarmctl.planning.qtable import load_tables
 from swarmctl.planning.registry import make_planner
-from swarmctl.simulate import run_mission
+from swarmctl.wire.grid import action_between
 
 MAZE_1 = Path(__file__).resolve().parents[2] / "missions" / "paper" / "maze-1.yaml"
 GREEDY = {"epsilon_start": 0.0, "epsilon_end": 0.0}

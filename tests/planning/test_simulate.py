@@ -4,10 +4,10 @@ from pathlib import Path
 
 import pytest
 
+from swarmctl.bench.simulate import run_mission
 from swarmctl.mission import load_mission
 from swarmctl.planning.oracle import lower_bounds
 from swarmctl.planning.registry import ALGORITHMS
-from swarmctl.simulate import run_mission
 
 ROOT = Path(__file__).resolve().parents[2] / "missions"
 MISSIONS = (

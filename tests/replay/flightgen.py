@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from swarmctl.debrief import frontier_cells
-from swarmctl.grid import Cell, action_between, cell_to_ned
+from swarmctl.debrief.summary import frontier_cells
 from swarmctl.records import TlogWriter
-from swarmctl.sensor import SensorModel, observed_cells, scan, visible_free_cells
+from swarmctl.wire.grid import Cell, action_between, cell_to_ned
+from swarmctl.wire.sensor import SensorModel, observed_cells, scan, visible_free_cells
 
 MAP = (
     "#########",

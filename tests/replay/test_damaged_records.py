@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from swarmctl import flightlog
+from swarmctl.debrief import flightlog
 from swarmctl.records import read_tlog
 from tests.replay.flightgen import PATHS, VICTIMS, build_flight
 

@@ -8,7 +8,8 @@ import shutil
 import numpy as np
 import pytest
 
-from swarmctl import debrief, flightlog
+from swarmctl.debrief import flightlog
+from swarmctl.debrief import summary as debrief
 from tests.replay.flightgen import CELL_SIZE_M, PATHS, SPEEDUP, VICTIMS, build_flight
 
 
@@ -125,7 +126,7 @@ def test_json_debrief_follows_the_documented_schema(tmp_path, shared_flight, rep
     )
     assert code == 0
     doc = json.loads(out)
-    assert doc["schema"] == "swarmctl.debrief/1"
+    assert doc["schema"] == "swarmctl.debrief.summary/1"
     assert set(doc) >= {"records", "mission", "timeline", "uavs", "totals", "victims", "written"}
     assert doc["mission"]["agents"] == list(PATHS)
     assert {u["uav"]: u["final_cell"] for u in doc["uavs"]} == {

@@ -7,7 +7,8 @@ import pytest
 from matplotlib import image as mpimg
 from PIL import Image
 
-from swarmctl import debrief, figures, flightlog
+from swarmctl.debrief import figures, flightlog
+from swarmctl.debrief import summary as debrief
 from tests.replay.flightgen import build_flight
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

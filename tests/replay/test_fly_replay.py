@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl import cli, flightlog
+from swarmctl import cli
+from swarmctl.debrief import flightlog
 from swarmctl.records import read_tlog
 
 MISSIONS = Path(__file__).resolve().parents[2] / "missions"

@@ -9,7 +9,7 @@ import time
 from pymavlink import mavutil
 
 from sitl_mock.ports import free_udp_port
-from swarmctl import flightlog, rebroadcast
+from swarmctl.debrief import flightlog, rebroadcast
 
 #: 12.5 s of log in 1.25 s: slow enough that a busy machine's listener thread keeps up
 RATE = 10.0

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from swarmctl import flightlog
+from swarmctl.debrief import flightlog
 
 
 def _mavlogdump() -> Path:

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pytest
 
+from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
-from swarmctl.simulate import run_mission
 
 pytestmark = [pytest.mark.sitl, pytest.mark.slow]
 

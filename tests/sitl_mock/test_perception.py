@@ -13,9 +13,9 @@ from sitl_mock.perception import (
     WorldPerception,
     heartbeat,
 )
-from swarmctl.grid import cell_to_ned
-from swarmctl.perception import PerceptionDecoder
-from swarmctl.sensor import SensorModel, scan
+from swarmctl.flight.perception import PerceptionDecoder
+from swarmctl.wire.grid import cell_to_ned
+from swarmctl.wire.sensor import SensorModel, scan
 from swarmctl.world import Smoke, World
 
 SENSOR = SensorModel(range_cells=3, cell_size_m=2.0)

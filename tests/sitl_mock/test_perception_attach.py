@@ -23,8 +23,8 @@ from sitl_mock.attach import Attachment, parse_flag_endpoint, parse_sysids  # no
 from sitl_mock.perception import PerceptionConfig  # noqa: E402
 from sitl_mock.ports import free_udp_port
 from swarmctl.errors import UserError  # noqa: E402
-from swarmctl.fleet.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.mission import load_mission  # noqa: E402
+from swarmctl.wire.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.world import save_movingai  # noqa: E402
 
 MISSION = """\

@@ -15,9 +15,9 @@ from pymavlink import mavutil  # noqa: E402
 from sitl_mock import MockConfig, MockFleet  # noqa: E402
 from sitl_mock.attach import Attachment  # noqa: E402
 from sitl_mock.ports import free_udp_port
-from swarmctl.fleet.endpoint import parse_endpoint  # noqa: E402
+from swarmctl.flight.perception import PerceptionDecoder  # noqa: E402
 from swarmctl.mission import mission_from_text  # noqa: E402
-from swarmctl.perception import PerceptionDecoder  # noqa: E402
+from swarmctl.wire.endpoint import parse_endpoint  # noqa: E402
 from swarmctl.world import save_movingai  # noqa: E402
 
 

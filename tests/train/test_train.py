@@ -8,11 +8,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.runs import BenchConfig, run_bench, suite_dir
+from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main
 from swarmctl.mission import load_mission
 from swarmctl.planning.qtable import load_tables
-from swarmctl.simulate import run_mission
 
 QUICK = suite_dir() / "quickstart.yaml"
 

@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from swarmctl.sensor import SensorModel, observed_cells, scan, visible_free_cells
+from swarmctl.wire.sensor import SensorModel, observed_cells, scan, visible_free_cells
 from swarmctl.world import Collapse, Fire, Smoke, World, generate
 
 SENSOR = SensorModel(range_cells=3, cell_size_m=2.0)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarmctl.benchrun import suite_missions
+from swarmctl.bench.runs import suite_missions
 from swarmctl.mission import load_mission
 from swarmctl.world import generate
 from swarmctl.world.tunnels import MetroParams, MineParams, TwinBoreParams

@@ -10,11 +10,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from swarmctl.grid import N_ACTIONS, apply_action
 from swarmctl.planning.frontier_planner import FrontierPlanner
 from swarmctl.planning.navigation import Goal
 from swarmctl.planning.params import require
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import N_ACTIONS, apply_action
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 if TYPE_CHECKING:
-    from swarmctl.training import TrainResult
+    from swarmctl.training.episodes import TrainResult
 
 _STYLE = {"carried": ("tab:blue", "-", "carried Q-tables"), "fresh": ("tab:gray", "--", "fresh")}
 

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from swarmctl import debrief, debrief_render, figures, flightlog, rebroadcast
+from swarmctl.debrief import figures, flightlog, rebroadcast, render, summary
 from swarmctl.errors import UserError
 
 DEBRIEF_NAME = "debrief.md"
@@ -61,16 +61,16 @@ def run(args: argparse.Namespace) -> int:
     if args.to is not None:
         _warn(flight.notes)
         return _rebroadcast(flight, args.to, args.rate)
-    d = debrief.build_debrief(flight)
+    d = summary.build_debrief(flight)
     _warn(d.notes)  # the reading notes, and where a record was cut off
     out = args.out if args.out is not None else flight.files.folder
     written = _write(d, out, figures_too=not args.no_figures, animate=args.animate)
     if args.json:
-        doc = debrief_render.to_json(d)
+        doc = render.to_json(d)
         doc["written"] = [str(p) for p in written]
         print(json.dumps(doc, indent=2))
     else:
-        print(debrief_render.to_markdown(d), end="")
+        print(render.to_markdown(d), end="")
         print("\nwrote " + ", ".join(str(p) for p in written))
     return 0
 
@@ -80,11 +80,11 @@ def _warn(notes: list[str]) -> None:
         print(f"swarmctl replay: warning: {note}", file=sys.stderr)
 
 
-def _write(d: debrief.Debrief, out: Path, figures_too: bool, animate: bool) -> list[Path]:
+def _write(d: summary.Debrief, out: Path, figures_too: bool, animate: bool) -> list[Path]:
     try:
         out.mkdir(parents=True, exist_ok=True)
         path = out / DEBRIEF_NAME
-        path.write_text(debrief_render.to_markdown(d), encoding="utf-8")
+        path.write_text(render.to_markdown(d), encoding="utf-8")
         written = [path]
         if figures_too:
             written.append(figures.map_png(d, out / MAP_NAME))

@@ -4,7 +4,7 @@ Built from a ``flightlog.Flight``. Everything the vehicles did comes from the tl
 modes, arming, STATUSTEXT, battery, range scans); what the controller decided comes from the
 events. With events the debrief is tied to the mission grid (``flightlog.grid_tie``); without,
 it still gives per-vehicle trajectories in local metres and a timeline of modes, arming and
-STATUSTEXT. Times are mission seconds (``flightlog.fit_clock``). ``debrief_render`` turns a
+STATUSTEXT. Times are mission seconds (``flightlog.fit_clock``). ``debrief.render`` turns a
 ``Debrief`` into Markdown or JSON.
 """
 
@@ -19,7 +19,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl import events as schema
-from swarmctl.flightlog import (
+from swarmctl.debrief.flightlog import (
     Clock,
     Flight,
     FlightFiles,
@@ -31,9 +31,9 @@ from swarmctl.flightlog import (
     is_num,
     vehicle_systems,
 )
-from swarmctl.grid import Cell, ned_to_cell
-from swarmctl.planning.frontier import BLOCKED, FREE, UNKNOWN, frontier_mask
-from swarmctl.sensor import Scan, SensorModel, observed_cells
+from swarmctl.planning.frontier_cells import BLOCKED, FREE, UNKNOWN, frontier_mask
+from swarmctl.wire.grid import Cell, ned_to_cell
+from swarmctl.wire.sensor import Scan, SensorModel, observed_cells
 
 _ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 #: a heartbeat silence this long (tlog seconds) is shown as a gap when there are no events

@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
-from swarmctl.debrief import Debrief, frontier_cells  # noqa: E402
+from swarmctl.debrief.summary import Debrief, frontier_cells  # noqa: E402
 
 UNKNOWN_RGB = (160 / 255, 160 / 255, 160 / 255)
 BLOCKED_RGB = (0.0, 0.0, 0.0)

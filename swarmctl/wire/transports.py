@@ -15,7 +15,7 @@ from collections.abc import Callable, Hashable
 from typing import Any
 
 from swarmctl.errors import UserError
-from swarmctl.fleet.endpoint import Endpoint
+from swarmctl.wire.endpoint import Endpoint
 
 Peer = Hashable
 OnBytes = Callable[[bytes, Peer], None]

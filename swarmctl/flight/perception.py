@@ -1,4 +1,4 @@
-"""MAVLink perception -> :class:`swarmctl.sensor.Observation` (docs/architecture.md).
+"""MAVLink perception -> :class:`swarmctl.wire.sensor.Observation` (docs/architecture.md).
 
 A UAV's companion (component 191: ``sitl_mock``, ``sitl-mock world --attach`` or a real lidar and
 detector) publishes each range scan as OBSTACLE_DISTANCE and, just before it, one LANDING_TARGET
@@ -18,8 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from swarmctl.grid import Cell, in_bounds, ned_to_cell
-from swarmctl.sensor import Observation, Scan, SensorModel
+from swarmctl.wire.grid import Cell, in_bounds, ned_to_cell
+from swarmctl.wire.sensor import Observation, Scan, SensorModel
 
 #: ``MAV_FRAME_LOCAL_NED``: north-aligned sectors (sector 0 = north) and local NED positions.
 FRAME_LOCAL_NED = 1

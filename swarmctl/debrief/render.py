@@ -1,6 +1,6 @@
 """The debrief as text: Markdown (what ``replay`` prints and writes) and JSON data.
 
-The JSON schema is ``swarmctl.debrief/1`` (docs/replay.md).
+The JSON schema is ``swarmctl.debrief.summary/1`` (docs/replay.md).
 """
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import asdict
 from typing import Any
 
-from swarmctl.debrief import Debrief, UavSummary
+from swarmctl.debrief.summary import Debrief, UavSummary
 
 
 def _fmt_t(t: float) -> str:
@@ -69,7 +69,7 @@ def to_markdown(d: Debrief) -> str:
 def to_json(d: Debrief) -> dict[str, Any]:
     """The debrief as plain JSON data (schema in docs/replay.md)."""
     return {
-        "schema": "swarmctl.debrief/1",
+        "schema": "swarmctl.debrief.summary/1",
         "folder": str(d.files.folder),
         "records": {
             "tlog": d.files.tlog.name if d.files.tlog else None,

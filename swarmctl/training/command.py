@@ -14,11 +14,11 @@ import sys
 from pathlib import Path
 from statistics import mean
 
-from swarmctl.bench import Progress
-from swarmctl.benchrun import chosen_missions
+from swarmctl.bench.command import Progress
+from swarmctl.bench.runs import chosen_missions
 from swarmctl.errors import UserError
 from swarmctl.planning.engine import STOP_WHEN
-from swarmctl.training import LEARNING_ALGORITHMS, TrainConfig, TrainResult, train
+from swarmctl.training.episodes import LEARNING_ALGORITHMS, TrainConfig, TrainResult, train
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -115,7 +115,7 @@ def write_csv(result: TrainResult, path: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from swarmctl.trainfig import learning_curve_figure
+    from swarmctl.training.figure import learning_curve_figure
 
     config = config_from_args(args)
     out, figure, table = _outputs(args, len(config.missions) > 1)

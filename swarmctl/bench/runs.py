@@ -20,13 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from swarmctl.bench.executors import LocalExecutor, RayExecutor
+from swarmctl.bench.simulate import run_mission
 from swarmctl.errors import UserError
-from swarmctl.executors import LocalExecutor, RayExecutor
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.oracle import lower_bounds
 from swarmctl.planning.qtable import load_tables
 from swarmctl.planning.registry import learns, make_planner
-from swarmctl.simulate import run_mission
 
 #: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
 SINGLE_AGENT_MARKS: tuple[int, int] = (50, 100)
@@ -302,7 +302,7 @@ def run_bench(
 def suite_dir() -> Path:
     """Where the bundled mission suites live: ``swarmctl/data/missions`` (a link to the
     repository's ``missions/`` in a checkout, real files in an installed wheel)."""
-    return Path(__file__).resolve().parent / "data" / "missions"
+    return Path(__file__).resolve().parent.parent / "data" / "missions"
 
 
 def chosen_missions(suite: str | None, files: Sequence[Path]) -> tuple[Path, ...]:

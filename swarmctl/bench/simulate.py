@@ -14,11 +14,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from swarmctl.grid import Cell, move_allowed
 from swarmctl.mission import Mission
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
-from swarmctl.sensor import Observation, SensorModel
+from swarmctl.wire.grid import Cell, move_allowed
+from swarmctl.wire.sensor import Observation, SensorModel
 from swarmctl.world.truth import World
 
 

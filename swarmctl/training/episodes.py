@@ -18,11 +18,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from swarmctl.bench.executors import LocalExecutor
+from swarmctl.bench.simulate import run_mission
 from swarmctl.errors import UserError
-from swarmctl.executors import LocalExecutor
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.registry import ALGORITHMS, learns
-from swarmctl.simulate import run_mission
 
 SEED_STRIDE = 1000
 MODES = ("carried", "fresh")

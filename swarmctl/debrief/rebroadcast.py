@@ -14,8 +14,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from swarmctl.debrief.flightlog import Flight, Packet, vehicle_systems
 from swarmctl.errors import UserError
-from swarmctl.flightlog import Flight, Packet, vehicle_systems
 
 #: sleeps shorter than this are skipped (packets this close go out back to back)
 _MIN_SLEEP_S = 0.001

@@ -23,8 +23,8 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.errors import UserError
-from swarmctl.grid import Cell
 from swarmctl.records import EventScan, TlogRecord, TlogScan, read_events, read_tlog
+from swarmctl.wire.grid import Cell
 
 TLOG_NAME = "flight.tlog"
 EVENTS_NAME = "events.jsonl"

@@ -10,10 +10,10 @@ import csv
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from swarmctl.stats import summarize
+from swarmctl.bench.stats import summarize
 
 if TYPE_CHECKING:
-    from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns
+    from swarmctl.bench.runs import BenchResult, RunRecord, ScenarioRuns
 
 Doc = dict[str, Any]
 

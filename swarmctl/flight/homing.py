@@ -13,8 +13,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from swarmctl.grid import ACTIONS, Cell, in_bounds, move_allowed
 from swarmctl.planning.paths import UNREACHABLE, distance_field
+from swarmctl.wire.grid import ACTIONS, Cell, in_bounds, move_allowed
 
 
 def home_moves(

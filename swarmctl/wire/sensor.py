@@ -22,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from swarmctl.grid import Cell
+from swarmctl.wire.grid import Cell
 
 #: ``MAV_DISTANCE_SENSOR_LASER``
 SENSOR_TYPE_LASER = 0

@@ -13,7 +13,7 @@ import time
 from dataclasses import dataclass
 from typing import TextIO
 
-from swarmctl.grid import Cell
+from swarmctl.wire.grid import Cell
 
 
 @dataclass(frozen=True)

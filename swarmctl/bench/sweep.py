@@ -18,13 +18,13 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from swarmctl.bench import Progress, add_executor_arguments
+from swarmctl.bench.command import Progress, add_executor_arguments
+from swarmctl.bench.executors import make_executor
+from swarmctl.bench.simulate import run_mission
+from swarmctl.bench.stats import summarize
+from swarmctl.bench.sweepspec import Point, SweepSpec, load_sweep
 from swarmctl.errors import UserError
-from swarmctl.executors import make_executor
 from swarmctl.mission import Mission, load_mission
-from swarmctl.simulate import run_mission
-from swarmctl.stats import summarize
-from swarmctl.sweepspec import Point, SweepSpec, load_sweep
 
 METRICS = (
     "steps",

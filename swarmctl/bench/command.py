@@ -18,9 +18,9 @@ import time
 from pathlib import Path
 from typing import IO
 
-from swarmctl.benchrun import BenchConfig, chosen_missions, run_bench
+from swarmctl.bench.executors import EXECUTORS, make_executor
+from swarmctl.bench.runs import BenchConfig, chosen_missions, run_bench
 from swarmctl.errors import UserError
-from swarmctl.executors import EXECUTORS, make_executor
 from swarmctl.planning.registry import ALGORITHMS
 
 
@@ -145,7 +145,7 @@ class Progress:
 
 
 def run(args: argparse.Namespace) -> int:
-    from swarmctl.benchout import markdown_tables, summary_doc, write_csv
+    from swarmctl.bench.output import markdown_tables, summary_doc, write_csv
 
     config = config_from_args(args)
     executor = make_executor(args.executor, config.jobs, args.address)
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     if args.csv:
         write_csv(result, args.csv)
     if args.figures:
-        from swarmctl.benchfig import write_figures
+        from swarmctl.bench.figures import write_figures
 
         write_figures(result, args.figures)
     print(

@@ -15,10 +15,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from swarmctl.stats import mean_ci95  # noqa: E402
+from swarmctl.bench.stats import mean_ci95  # noqa: E402
 
 if TYPE_CHECKING:
-    from swarmctl.benchrun import BenchResult, RunRecord, ScenarioRuns
+    from swarmctl.bench.runs import BenchResult, RunRecord, ScenarioRuns
 
 #: the paper's method, drawn thicker
 HIGHLIGHT = "gwo-iql"

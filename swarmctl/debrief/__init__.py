@@ -1,0 +1,1 @@
+"""``swarmctl replay``: a recorded flight read back, debriefed, drawn or re-broadcast."""
