@@ -23,3 +23,20 @@ def _worker_index() -> int:
 
 _lo = _FIRST + _SLICE * _worker_index()
 os.environ[PORT_RANGE_ENV] = f"{_lo}-{_lo + _SLICE}"
+
+
+#: set (to 1) to run the slow set too, as .ci/run does; the default run stays fast
+SLOW_TESTS_ENV = "SWARMCTL_SLOW_TESTS"
+
+
+def pytest_collection_modifyitems(config, items):
+    """Skip ``slow`` tests, saying how to run them, unless SWARMCTL_SLOW_TESTS is set or they
+    were chosen with ``-m``. Real-SITL tests are gated by their own ARDUCOPTER_SITL/PX4_SITL."""
+    import pytest
+
+    if os.environ.get(SLOW_TESTS_ENV) or config.getoption("-m"):
+        return
+    skip = pytest.mark.skip(reason=f"slow test: set {SLOW_TESTS_ENV}=1 to run it (.ci/run does)")
+    for item in items:
+        if "slow" in item.keywords and "sitl" not in item.keywords:
+            item.add_marker(skip)
