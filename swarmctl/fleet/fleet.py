@@ -7,6 +7,12 @@ take the remaining systems in order of system id. After the first autopilot hear
 endpoint we listen ``settle_s`` longer, so every system beating at 1 Hz has been heard before
 the order is fixed. Anything that does not match the mission is a ``UserError`` naming the
 endpoint and the expected and found system ids.
+
+The fleet owns one ``TaskOwner`` (an ``asyncio.TaskGroup``) for every task it starts: each
+link's GCS heartbeat and transport readers, each vehicle's link monitor and stream keeper, the
+shared setpoint clock. A crash in any of them is logged with its traceback and raised once by
+``check()``, which the mission loop calls every tick; closing the fleet cancels and awaits them
+all, bounded.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from swarmctl.records import TlogWriter
 from swarmctl.wire.endpoint import Endpoint, parse_endpoint
 from swarmctl.wire.grid import Cell
 from swarmctl.wire.signing import SigningConfig
+from swarmctl.wire.tasks import TaskOwner
 
 _POLL_S = 0.02
 
@@ -117,6 +124,7 @@ class Fleet:
         self.links: dict[Endpoint, Link] = {}
         self.vehicles: dict[str, Vehicle] = {}
         self._groups: list[_Group] = []
+        self.tasks = TaskOwner("fleet")
         self.clock: StreamClock | None = None
         if self.config.shared_stream_clock:
             rate = min(
@@ -143,8 +151,9 @@ class Fleet:
                 fleet that does not match the systems found.
         """
         self._build_groups()
+        await self.tasks.open()
         for link in self.links.values():
-            await link.open()
+            await link.open(self.tasks)
         deadline = time.monotonic() + self.config.discover_timeout_s
         while time.monotonic() < deadline and not all(
             g.satisfied(self.config.settle_s) for g in self._groups
@@ -154,13 +163,18 @@ class Fleet:
             group.link.remove_observer(group.census.observe)
             self._bind(group)
         for vehicle in self.vehicles.values():
-            vehicle.start()
+            vehicle.start(self.tasks)
         if self.clock is not None:
-            self.clock.start("fleet setpoints")
+            self.clock.start("fleet setpoints", self.tasks)
         return self.vehicles
 
+    def check(self) -> None:
+        """Raise ``TaskFailed`` once after one of the fleet's tasks crashed (the mission loop
+        calls it every tick and aborts, which still lands the fleet)."""
+        self.tasks.check()
+
     async def aclose(self) -> None:
-        """Close every vehicle, then every link."""
+        """Close every vehicle, then every link, then whatever task is left."""
         for vehicle in self.vehicles.values():
             await vehicle.aclose()
         if self.clock is not None:
@@ -168,6 +182,7 @@ class Fleet:
         for link in self.links.values():
             with contextlib.suppress(Exception):
                 await link.aclose()
+        await self.tasks.aclose()
 
     def _build_groups(self) -> None:
         if not self.specs:

@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from swarmctl.records import TlogWriter
 from swarmctl.wire import signing
 from swarmctl.wire.endpoint import Endpoint, parse_endpoint
+from swarmctl.wire.tasks import TaskOwner
 from swarmctl.wire.transports import Peer, make_transport
 
 Handler = Callable[[mavlink.MAVLink_message], None]
@@ -73,6 +74,8 @@ class Link:
         self._observers: list[Handler] = []
         self._transport = make_transport(self.endpoint, self._on_bytes)
         self._heartbeat_task: asyncio.Task[None] | None = None
+        self._tasks: TaskOwner | None = None
+        self._own_tasks = False
         self._started_s = time.monotonic()
 
     def _new_mav(self) -> mavlink.MAVLink:
@@ -83,26 +86,34 @@ class Link:
         return mav
 
     # -- lifecycle -------------------------------------------------------------------------
-    async def open(self) -> Link:
-        """Open the transport and start the 1 Hz GCS heartbeat.
+    async def open(self, tasks: TaskOwner | None = None) -> Link:
+        """Open the transport and start the 1 Hz GCS heartbeat, both in ``tasks`` (the
+        fleet's); a link opened alone owns its tasks.
 
         Raises:
             UserError: the endpoint cannot be opened (port in use, no such device).
         """
-        await self._transport.start()
-        self._heartbeat_task = asyncio.create_task(
-            self._heartbeat_loop(), name=f"gcs heartbeat {self.endpoint.text}"
+        self._own_tasks = tasks is None
+        self._tasks = tasks or await TaskOwner(f"link {self.endpoint.text}").open()
+        try:
+            await self._transport.start(self._tasks)
+        except BaseException:
+            await self.aclose()
+            raise
+        self._heartbeat_task = self._tasks.spawn(
+            f"gcs heartbeat {self.endpoint.text}", self._heartbeat_loop()
         )
         return self
 
     async def aclose(self) -> None:
         """Stop the heartbeat and close the transport; safe to call twice."""
-        if self._heartbeat_task is not None:
-            self._heartbeat_task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._heartbeat_task
-            self._heartbeat_task = None
+        if self._tasks is not None:
+            await self._tasks.cancel([self._heartbeat_task])
+        self._heartbeat_task = None
         await self._transport.close()
+        if self._tasks is not None and self._own_tasks:
+            await self._tasks.aclose()
+        self._tasks = None
 
     async def __aenter__(self) -> Link:
         return await self.open()

@@ -16,6 +16,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from swarmctl.wire.tasks import TaskOwner
+
 log = logging.getLogger(__name__)
 
 
@@ -36,7 +38,8 @@ class StreamClock:
 
     A fleet shares one clock: at 64 vehicles and 200 Hz one task sending a burst per tick costs
     less than one task per vehicle and keeps the rate (``benchmarks/bench_stream.py``). A vehicle
-    without a shared clock gets its own. The clock sleeps while no stream is active.
+    without a shared clock gets its own. The clock sleeps while no stream is active. Its task
+    runs in the owner given to ``start`` (the fleet's, or the lone vehicle's).
     """
 
     def __init__(self, rate_hz: float) -> None:
@@ -44,6 +47,7 @@ class StreamClock:
         self._streams: list[SetpointStream] = []
         self._wake = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
+        self._owner: TaskOwner | None = None
 
     def add(self, stream: SetpointStream) -> None:
         self._streams.append(stream)
@@ -55,16 +59,15 @@ class StreamClock:
     def wake(self) -> None:
         self._wake.set()
 
-    def start(self, name: str) -> None:
+    def start(self, name: str, tasks: TaskOwner) -> None:
         if self._task is None:
-            self._task = asyncio.create_task(self._run(), name=name)
+            self._owner = tasks
+            self._task = tasks.spawn(name, self._run())
 
     async def aclose(self) -> None:
-        if self._task is not None:
-            self._task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._task
-            self._task = None
+        if self._owner is not None:
+            await self._owner.cancel([self._task])
+        self._task = self._owner = None
 
     async def _run(self) -> None:
         next_s = time.monotonic()

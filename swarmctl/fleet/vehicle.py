@@ -4,7 +4,9 @@ A ``Vehicle`` is fed by its link's demultiplexer with every message of its syste
 components: the autopilot and the perception companion). State comes only from the autopilot
 component (the first one whose HEARTBEAT names a real autopilot); listeners see every
 component. Autopilot differences come from the ``Flavour`` record, never from branches here.
-The vehicle owns two tasks (link monitor, setpoint stream), cancelled by ``aclose()``.
+The vehicle's tasks (link monitor, stream keeper, its own setpoint clock if it has no shared
+one) run in the ``TaskOwner`` given to ``start()`` (the fleet's); ``async with Vehicle(...)``
+makes one of its own. ``aclose()`` cancels them.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from swarmctl.fleet.setpoints import SetpointStream, StreamClock, Target
 from swarmctl.fleet.streams import StreamKeeper, StreamStatus
 from swarmctl.wire import grid
 from swarmctl.wire.grid import Cell
+from swarmctl.wire.tasks import TaskOwner
 
 log = logging.getLogger(__name__)
 
@@ -41,8 +44,6 @@ _IN_AIR_STATES = {2, 3, 4}  # in air, taking off, landing
 _IN_AIR_FALLBACK_ALTITUDE_M = 0.3
 #: a time_boot_ms this far behind the last one means the autopilot rebooted
 _REBOOT_BACKSTEP_S = 1.0
-#: wall seconds ``aclose`` waits for the vehicle's tasks to end once cancelled
-_CLOSE_WAIT_S = 2.0
 
 
 class VehicleTimeoutError(TimeoutError):
@@ -126,6 +127,8 @@ class Vehicle:
         self._own_clock = clock is None
         self._clock = clock or StreamClock(self._capped(self.config.setpoint_rate_hz))
         self._stream = SetpointStream(self._send_setpoint, self._clock, self._watchdog_fired)
+        self._tasks: TaskOwner | None = None
+        self._own_tasks = False
         self._monitor: asyncio.Task[None] | None = None
         self._keeper_task: asyncio.Task[None] | None = None
         self.streams: StreamKeeper | None = None
@@ -134,35 +137,34 @@ class Vehicle:
         link.subscribe(sysid, self.handle)
 
     # -- lifecycle -------------------------------------------------------------------------
-    def start(self) -> None:
-        """Start the link monitor, the stream requests and the (idle) setpoint stream; needs a
-        running loop. The vehicle owns these tasks and ``aclose()`` cancels them."""
-        if self._monitor is None:
-            self._monitor = asyncio.create_task(self._watch_link(), name=f"{self.name} link")
-        if self._keeper_task is None:
-            self._keeper_task = asyncio.create_task(
-                self._keep_streams(), name=f"{self.name} streams"
-            )
+    def start(self, tasks: TaskOwner) -> None:
+        """Start the link monitor, the stream requests and the (idle) setpoint stream as tasks
+        of ``tasks``; ``aclose()`` cancels them."""
+        if self._tasks is not None:
+            return
+        self._tasks = tasks
+        self._monitor = tasks.spawn(f"{self.name} link", self._watch_link())
+        self._keeper_task = tasks.spawn(f"{self.name} streams", self._keep_streams())
         if self._own_clock:
-            self._clock.start(f"{self.name} setpoints")
+            self._clock.start(f"{self.name} setpoints", tasks)
 
     async def aclose(self) -> None:
-        """Stop streaming and the monitor, and leave the link."""
+        """Stop streaming and the monitor, and leave the link (bounded: a task that ignores
+        its cancellation is logged, not waited for)."""
         self.link.unsubscribe(self.sysid)
         self._stream.detach()
         if self._own_clock:
             await self._clock.aclose()
-        tasks = [t for t in (self._monitor, self._keeper_task) if t is not None]
-        for task in tasks:
-            task.cancel()
-        if tasks:  # bounded: a task that ignores its cancellation must not hang the close
-            _, stuck = await asyncio.wait(tasks, timeout=_CLOSE_WAIT_S)
-            for task in stuck:
-                log.error("%s: task %s did not stop when cancelled", self.name, task.get_name())
-        self._monitor = self._keeper_task = None
+        if self._tasks is not None:
+            await self._tasks.cancel([self._monitor, self._keeper_task])
+            if self._own_tasks:
+                await self._tasks.aclose()
+        self._tasks = self._monitor = self._keeper_task = None
 
     async def __aenter__(self) -> Vehicle:
-        self.start()
+        """A vehicle used alone owns its tasks (in a fleet the fleet owns them)."""
+        self._own_tasks = True
+        self.start(await TaskOwner(f"vehicle {self.name}").open())
         return self
 
     async def __aexit__(self, *exc: object) -> None:

@@ -170,6 +170,7 @@ async def _fly_fleet(
     timing = _timing(mission, speedup, options, external=mission_is_external(mission))
     async with fleet:
         loop = MissionLoop(mission, options, speedup, timing, records, events, fleet.vehicles)
+        loop.state.tasks.watch(fleet.check)  # a crashed fleet task aborts the flight too
         return await loop.run()
 
 

@@ -1,37 +1,34 @@
 """The side tasks of one flight (re-engage offboard, land after a critical battery), owned by
-one ``asyncio.TaskGroup``.
+one ``asyncio.TaskGroup`` (a ``swarmctl.wire.tasks.TaskOwner``).
 
 The mission coroutine keeps the wall-clock pacing and every wait of its own; what runs beside it
 is started here, cancelled when the flight ends, and awaited before the flight's records close.
 A side task that crashes is logged with its traceback and fails the flight: the loop asks
 ``check()`` on every tick and aborts the mission, instead of the TaskGroup cancelling the
-mission coroutine in the middle of a step. ``check()`` raises once, so the abort's emergency
-landing, which ticks too, still lands the fleet."""
+mission coroutine in the middle of a step. ``check()`` also raises what the fleet's own tasks
+(links, heartbeats, stream keepers, the setpoint clock) raised, through ``watch(fleet.check)``.
+It raises once, so the abort's emergency landing, which ticks too, still lands the fleet."""
 
 from __future__ import annotations
 
 import asyncio
-import logging
-from collections.abc import Coroutine
+from collections.abc import Callable, Coroutine
 from types import TracebackType
 
 from swarmctl.flight.uav import MissionAborted
-
-log = logging.getLogger(__name__)
+from swarmctl.wire.tasks import TaskFailed, TaskOwner
 
 
 class FlightTasks:
     """``async with FlightTasks() as tasks``: ``tasks.spawn(name, coro)`` while inside."""
 
     def __init__(self) -> None:
-        self._group: asyncio.TaskGroup | None = None
-        self._running: set[asyncio.Task[None]] = set()
-        self._failure: tuple[str, Exception] | None = None
+        self._owner = TaskOwner("flight")
+        self._checks: list[Callable[[], None]] = [self._owner.check]
         self._reported = False  # a flight fails once; later crashes are only logged
 
     async def __aenter__(self) -> FlightTasks:
-        self._group = asyncio.TaskGroup()
-        await self._group.__aenter__()
+        await self._owner.open()
         return self
 
     async def __aexit__(
@@ -41,35 +38,26 @@ class FlightTasks:
         tb: TracebackType | None,
     ) -> None:
         """The flight is over: cancel what still runs and wait for all of it."""
-        assert self._group is not None
-        for task in self._running:
-            task.cancel()
-        group, self._group = self._group, None
-        await group.__aexit__(et, exc, tb)
+        await self._owner.aclose()
 
     def spawn(self, name: str, coro: Coroutine[object, object, None]) -> asyncio.Task[None]:
-        if self._group is None:
+        if not self._owner.is_open:
             coro.close()
             raise RuntimeError(f"flight task {name!r} started outside the flight")
-        task = self._group.create_task(self._guarded(name, coro), name=name)
-        self._running.add(task)
-        return task
+        return self._owner.spawn(name, coro)
+
+    def watch(self, check: Callable[[], None]) -> None:
+        """Fail the flight too when ``check()`` raises ``TaskFailed`` (the fleet's tasks)."""
+        self._checks.append(check)
 
     def check(self) -> None:
-        """Raise MissionAborted once after a side task crashed."""
-        if self._failure is not None:
-            (name, exc), self._failure = self._failure, None
-            self._reported = True
-            raise MissionAborted(f"a flight task failed: {name}: {exc!r}")
-
-    async def _guarded(self, name: str, coro: Coroutine[object, object, None]) -> None:
-        try:
-            await coro
-        except Exception as exc:
-            log.error("flight task %s failed", name, exc_info=exc)
-            if self._failure is None and not self._reported:
-                self._failure = (name, exc)
-        finally:
-            task = asyncio.current_task()
-            if task is not None:
-                self._running.discard(task)
+        """Raise MissionAborted once after a side task or a watched task crashed."""
+        if self._reported:
+            return
+        for check in self._checks:
+            try:
+                check()
+            except TaskFailed as exc:
+                self._reported = True
+                f = exc.failure
+                raise MissionAborted(f"a {f.owner} task failed: {f.task}: {f.error!r}") from exc

@@ -3,19 +3,20 @@
 A transport only moves bytes. It calls ``on_bytes(data, peer)`` for whatever arrives (``peer``
 identifies the sender: a UDP address, a TCP connection number, ``"serial"``) and ``send(data,
 peer)`` writes without blocking (``peer=None``: every known peer). Framing lives in ``link.py``.
-Each transport owns its tasks and cancels them in ``close()``.
+The stream transports' readers run in the ``TaskOwner`` given to ``start()`` (the link's, so
+the fleet's); without one a transport makes its own. ``close()`` cancels and awaits them.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import itertools
 from collections.abc import Callable, Hashable
 from typing import Any
 
 from swarmctl.errors import UserError
 from swarmctl.wire.endpoint import Endpoint
+from swarmctl.wire.tasks import TaskOwner
 
 Peer = Hashable
 OnBytes = Callable[[bytes, Peer], None]
@@ -31,9 +32,26 @@ class Transport:
         self.endpoint = endpoint
         self.on_bytes = on_bytes
         self.dropped = 0
+        self._tasks: TaskOwner | None = None
+        self._own_tasks = False
 
-    async def start(self) -> None:
+    async def start(self, tasks: TaskOwner | None = None) -> None:
+        """Open; tasks the transport needs run in ``tasks`` (or its own owner)."""
         raise NotImplementedError
+
+    async def _take_owner(self, tasks: TaskOwner | None) -> TaskOwner:
+        self._own_tasks = tasks is None
+        self._tasks = tasks or await TaskOwner(f"transport {self.endpoint.text}").open()
+        return self._tasks
+
+    async def _release_owner(self, tasks: list[asyncio.Task[None] | None]) -> None:
+        """Cancel this transport's tasks (and close its owner if it made one)."""
+        if self._tasks is None:
+            return
+        await self._tasks.cancel(tasks)
+        if self._own_tasks:
+            await self._tasks.aclose()
+        self._tasks = None
 
     def send(self, data: bytes, peer: Peer | None = None) -> None:
         raise NotImplementedError
@@ -75,7 +93,7 @@ class UdpTransport(Transport):
         self._peers: dict[Peer, None] = {}  # insertion-ordered set of addresses heard from
         self._remote = (endpoint.host, endpoint.port)
 
-    async def start(self) -> None:
+    async def start(self, tasks: TaskOwner | None = None) -> None:
         loop = asyncio.get_running_loop()
         ep = self.endpoint
         try:
@@ -174,8 +192,9 @@ class TcpClientTransport(Transport):
         self._task: asyncio.Task[None] | None = None
         self.connects = 0
 
-    async def start(self) -> None:
-        self._task = asyncio.create_task(self._run(), name=f"tcp {self.endpoint.text}")
+    async def start(self, tasks: TaskOwner | None = None) -> None:
+        owner = await self._take_owner(tasks)
+        self._task = owner.spawn(f"tcp {self.endpoint.text}", self._run())
 
     async def _run(self) -> None:
         delay = self._backoff_s[0]
@@ -199,11 +218,8 @@ class TcpClientTransport(Transport):
         return list(self._streams.writers)
 
     async def close(self) -> None:
-        if self._task is not None:
-            self._task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._task
-            self._task = None
+        await self._release_owner([self._task])
+        self._task = None
         for writer in list(self._streams.writers.values()):
             writer.close()
 
@@ -216,27 +232,31 @@ class TcpServerTransport(Transport):
         self._streams = _StreamPeers(self)
         self._server: asyncio.Server | None = None
         self._numbers = itertools.count()
-        self._handlers: set[asyncio.Task[Any]] = set()
+        self._handlers: set[asyncio.Task[None]] = set()
 
-    async def start(self) -> None:
+    async def start(self, tasks: TaskOwner | None = None) -> None:
+        await self._take_owner(tasks)
         try:
             self._server = await asyncio.start_server(
                 self._accept, self.endpoint.host, self.endpoint.port
             )
         except OSError as exc:
+            await self._release_owner([])
             raise UserError(
                 f"cannot open MAVLink endpoint '{self.endpoint.text}': {exc.strerror or exc}"
             ) from None
 
-    async def _accept(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        task = asyncio.current_task()
-        if task is not None:
-            self._handlers.add(task)
-        try:
-            await self._streams.pump(next(self._numbers), reader, writer)
-        finally:
-            if task is not None:
-                self._handlers.discard(task)
+    def _accept(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        """A plain callback, so asyncio starts no task of its own: the pump is ours."""
+        if self._tasks is None or not self._tasks.is_open:
+            writer.close()
+            return
+        key = next(self._numbers)
+        task = self._tasks.spawn(
+            f"tcpin {self.endpoint.text} #{key}", self._streams.pump(key, reader, writer)
+        )
+        self._handlers.add(task)
+        task.add_done_callback(self._handlers.discard)
 
     def send(self, data: bytes, peer: Peer | None = None) -> None:
         self._streams.send(data, peer)
@@ -255,10 +275,7 @@ class TcpServerTransport(Transport):
             self._server.close()
         for writer in list(self._streams.writers.values()):
             writer.close()
-        for task in list(self._handlers):
-            task.cancel()
-        if self._handlers:
-            await asyncio.gather(*self._handlers, return_exceptions=True)
+        await self._release_owner(list(self._handlers))
         if self._server is not None:
             await self._server.wait_closed()
             self._server = None
@@ -271,7 +288,7 @@ class SerialTransport(Transport):
         super().__init__(endpoint, on_bytes)
         self._port: Any = None
 
-    async def start(self) -> None:
+    async def start(self, tasks: TaskOwner | None = None) -> None:
         try:
             import serial  # type: ignore[import-not-found]
         except ImportError:

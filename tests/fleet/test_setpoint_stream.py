@@ -114,17 +114,19 @@ async def test_target_guard_refuses_and_reports(link):
 
 async def test_shared_clock_streams_each_vehicle_and_trips_watchdogs_separately(link):
     from swarmctl.fleet.setpoints import StreamClock
+    from swarmctl.wire.tasks import TaskOwner
 
     clock = StreamClock(50.0)
-    clock.start("test clock")
     trips = []
     try:
         async with (
+            TaskOwner("test") as tasks,
             PeerAutopilot(link.local_address, PeerConfig(sysid=1)) as p1,
             PeerAutopilot(link.local_address, PeerConfig(sysid=2)) as p2,
             Vehicle(link, 1, clock=clock) as v1,
             Vehicle(link, 2, clock=clock) as v2,
         ):
+            clock.start("test clock", tasks)
             v1.on_watchdog = lambda: trips.append(1)
             v2.on_watchdog = lambda: trips.append(2)
             await v1.wait_connected(2.0)
