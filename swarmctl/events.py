@@ -169,6 +169,24 @@ class SetpointRefused(Event):
 
 
 @dataclass(frozen=True)
+class SourceConflict(Event):
+    TYPE: ClassVar[str] = "source_conflict"
+    uav: str
+    sysid: int
+    source: str
+    bound: str
+
+
+@dataclass(frozen=True)
+class BadTelemetry(Event):
+    TYPE: ClassVar[str] = "bad_telemetry"
+    uav: str
+    message: str
+    reason: str
+    count: int
+
+
+@dataclass(frozen=True)
 class Failed(Event):
     TYPE: ClassVar[str] = "failed"
     uav: str
@@ -216,6 +234,8 @@ EVENT_TYPES: dict[str, type[Event]] = {
         Failsafe,
         Battery,
         SetpointRefused,
+        SourceConflict,
+        BadTelemetry,
         Failed,
         BeliefMap,
         MissionEnd,

@@ -197,7 +197,7 @@ class Fleet:
             if key not in self.links:
                 link = Link(endpoint, self.config.link, self.tlog, self.signing)
                 census = _Census(self.config.link.source_system)
-                link.add_observer(census.observe)
+                link.add_observer(census.observe, {"HEARTBEAT"})
                 self.links[key] = link
                 groups[key] = _Group(link, census)
             groups[key].specs.append(spec)

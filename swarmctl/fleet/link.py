@@ -2,19 +2,26 @@
 
 A link carries any number of systems (one MAVLink network keyed by system id): every message is
 routed to the subscriber of its source system, whatever the component (the autopilot is
-component 1, the perception companion 191). Replies to a system go to the peer it was heard on.
-Bytes are parsed with pymavlink's ``parse_buffer`` as they arrive, one parser per peer, so packets
-split over several datagrams or TCP reads, or several packets in one, are framed correctly. Junk
-and CRC errors are counted and skipped. Every packet in and out is written to the tlog as it
-passes.
+component 1, the perception companion 191). Bytes are parsed with pymavlink's ``parse_buffer``
+as they arrive, one parser per peer, so packets split over several datagrams or TCP reads, or
+several packets in one, are framed correctly. Junk and CRC errors are counted and skipped.
+Every packet in and out is written to the tlog as it passes, whatever happens to it next.
+
+Sources are bound: a system id belongs to the peer (address, TCP connection) it was first heard
+from, and replies go there. Frames claiming it from any other peer are counted and dropped, never
+routed (the forged-traffic probe of issue 10); the subscriber hears of each such source once. A
+stream peer that has gone (a closed TCP connection) frees its systems for the next one.
+
+Decoding is skimmed: subscribers say which message types they read, and a frame of any other
+type is framed, CRC-checked, counted and logged but never unpacked (``_SkimParser``). A
+subscriber or observer that names no types makes the link decode everything.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -26,6 +33,8 @@ from swarmctl.wire.tasks import TaskOwner
 from swarmctl.wire.transports import Peer, make_transport
 
 Handler = Callable[[mavlink.MAVLink_message], None]
+#: told ``(source, bound)`` (peers as text) the first time a peer claims a bound system
+ConflictHandler = Callable[[str, str], None]
 
 MAV_TYPE_GCS = 6
 MAV_AUTOPILOT_INVALID = 8
@@ -49,6 +58,8 @@ class LinkStats:
     packets_out: int = 0
     bad_packets: int = 0  # CRC errors, junk bytes, bad lengths
     refused_signatures: int = 0  # unsigned or badly signed while signing is required
+    source_conflicts: int = 0  # frames claiming a system bound to another peer: dropped
+    skimmed: int = 0  # valid frames of a type nobody reads: logged, not decoded
 
 
 class Link:
@@ -68,18 +79,21 @@ class Link:
         self.stats = LinkStats()
         #: encoder for everything we send; also builds messages (``link.mav.heartbeat_encode``)
         self.mav = self._new_mav()
-        self._parsers: dict[Peer, mavlink.MAVLink] = {}
-        self._routes: dict[int, Peer] = {}  # sysid -> peer it was last heard on
-        self._subscribers: dict[int, Handler] = {}
-        self._observers: list[Handler] = []
+        self._parsers: dict[Peer, _SkimParser] = {}
+        self._bound: dict[int, Peer] = {}  # sysid -> the peer it belongs to
+        self._conflicts: set[tuple[Peer, int]] = set()  # (peer, sysid) already reported
+        self._subscribers: dict[int, _Subscriber] = {}
+        self._observers: list[tuple[Handler, frozenset[str] | None]] = []
+        #: message ids decoded (None: all), from what subscribers and observers read
+        self.decoded_ids: frozenset[int] | None = frozenset()
         self._transport = make_transport(self.endpoint, self._on_bytes)
         self._heartbeat_task: asyncio.Task[None] | None = None
         self._tasks: TaskOwner | None = None
         self._own_tasks = False
         self._started_s = time.monotonic()
 
-    def _new_mav(self) -> mavlink.MAVLink:
-        mav = mavlink.MAVLink(None, self.config.source_system, self.config.source_component)
+    def _new_mav(self) -> _SkimParser:
+        mav = _SkimParser(self, self.config.source_system, self.config.source_component)
         mav.robust_parsing = True
         if self.signing is not None:
             signing.configure(mav, self.signing)
@@ -131,20 +145,43 @@ class Link:
         return int((time.monotonic() - self._started_s) * 1000) & 0xFFFFFFFF
 
     # -- routing ---------------------------------------------------------------------------
-    def subscribe(self, sysid: int, handler: Handler) -> None:
-        """Route every message from system ``sysid`` (all its components) to ``handler``."""
-        self._subscribers[sysid] = handler
+    def subscribe(
+        self,
+        sysid: int,
+        handler: Handler,
+        kinds: Iterable[str] | None = None,
+        on_conflict: ConflictHandler | None = None,
+    ) -> None:
+        """Route every message of the types ``kinds`` (None: all) from system ``sysid``, all
+        its components, to ``handler``; subscribing again replaces the entry."""
+        self._subscribers[sysid] = _Subscriber(handler, _frozen(kinds), on_conflict)
+        self._update_decoded()
 
     def unsubscribe(self, sysid: int) -> None:
         self._subscribers.pop(sysid, None)
+        self._update_decoded()
 
-    def add_observer(self, handler: Handler) -> None:
-        """See every valid message, before routing (discovery uses it)."""
-        self._observers.append(handler)
+    def add_observer(self, handler: Handler, kinds: Iterable[str] | None = None) -> None:
+        """See every valid message of ``kinds`` (None: all) from any bound source, before
+        routing (discovery uses it)."""
+        self._observers.append((handler, _frozen(kinds)))
+        self._update_decoded()
 
     def remove_observer(self, handler: Handler) -> None:
-        with contextlib.suppress(ValueError):
-            self._observers.remove(handler)
+        self._observers = [(h, k) for h, k in self._observers if h != handler]
+        self._update_decoded()
+
+    def bound_peer(self, sysid: int) -> Peer | None:
+        """The peer system ``sysid`` belongs to (None: not heard yet)."""
+        return self._bound.get(sysid)
+
+    def _update_decoded(self) -> None:
+        wanted = [s.kinds for s in self._subscribers.values()] + [k for _, k in self._observers]
+        if any(k is None for k in wanted):
+            self.decoded_ids = None
+            return
+        names = set().union(*(k for k in wanted if k is not None))
+        self.decoded_ids = frozenset(_msg_id(n) for n in names)
 
     # -- receive ---------------------------------------------------------------------------
     def _on_bytes(self, data: bytes, peer: Peer) -> None:
@@ -155,7 +192,7 @@ class Link:
         for msg in messages:
             self._on_message(msg, peer)
 
-    def _on_message(self, msg: mavlink.MAVLink_message, peer: Peer) -> None:
+    def _on_message(self, msg: mavlink.MAVLink_message | _Skimmed, peer: Peer) -> None:
         if isinstance(msg, mavlink.MAVLink_bad_data):
             if msg.reason == "Invalid signature":
                 self.stats.refused_signatures += 1
@@ -165,13 +202,36 @@ class Link:
         self.stats.packets_in += 1
         if self.tlog is not None:
             self.tlog.write(bytes(msg.get_msgbuf()))
+        if isinstance(msg, _Skimmed):
+            self.stats.skimmed += 1
+            return
         sysid = msg.get_srcSystem()
-        self._routes[sysid] = peer
-        for observer in list(self._observers):
-            observer(msg)
-        handler = self._subscribers.get(sysid)
-        if handler is not None:
-            handler(msg)
+        if not self._from_owner(sysid, peer):
+            return
+        kind = msg.get_type()
+        for observer, kinds in list(self._observers):
+            if kinds is None or kind in kinds:
+                observer(msg)
+        sub = self._subscribers.get(sysid)
+        if sub is not None and (sub.kinds is None or kind in sub.kinds):
+            sub.handler(msg)
+
+    def _from_owner(self, sysid: int, peer: Peer) -> bool:
+        """Bind an unknown system to ``peer``; False (counted, reported once) when the system
+        belongs to another peer that is still connected."""
+        bound = self._bound.get(sysid)
+        if bound == peer:
+            return True
+        if bound is None or bound not in self._transport.peers():
+            self._bound[sysid] = peer
+            return True
+        self.stats.source_conflicts += 1
+        if (peer, sysid) not in self._conflicts:
+            self._conflicts.add((peer, sysid))
+            sub = self._subscribers.get(sysid)
+            if sub is not None and sub.on_conflict is not None:
+                sub.on_conflict(_peer_text(peer), _peer_text(bound))
+        return False
 
     # -- send ------------------------------------------------------------------------------
     def send(self, msg: mavlink.MAVLink_message, target_system: int | None = None) -> None:
@@ -182,7 +242,7 @@ class Link:
         self.stats.packets_out += 1
         if self.tlog is not None:
             self.tlog.write(packet)
-        peer = self._routes.get(target_system) if target_system is not None else None
+        peer = self._bound.get(target_system) if target_system is not None else None
         self._transport.send(packet, peer)
 
     async def _heartbeat_loop(self) -> None:
@@ -193,3 +253,69 @@ class Link:
             if self._transport.peers():
                 self.send(beat)
             await asyncio.sleep(self.config.heartbeat_interval_s)
+
+
+@dataclass(frozen=True)
+class _Subscriber:
+    handler: Handler
+    kinds: frozenset[str] | None
+    on_conflict: ConflictHandler | None
+
+
+def _frozen(kinds: Iterable[str] | None) -> frozenset[str] | None:
+    return None if kinds is None else frozenset(kinds)
+
+
+def _msg_id(name: str) -> int:
+    return int(getattr(mavlink, f"MAVLINK_MSG_ID_{name}"))
+
+
+def _peer_text(peer: Peer) -> str:
+    if isinstance(peer, tuple):
+        return ":".join(str(p) for p in peer)
+    return f"connection {peer}" if isinstance(peer, int) else str(peer)
+
+
+class _Skimmed:
+    """A valid frame of a type nobody on the link reads: kept for the tlog, never unpacked."""
+
+    __slots__ = ("msg_id", "_buf")
+
+    def __init__(self, msg_id: int, buf: bytearray) -> None:
+        self.msg_id = msg_id
+        self._buf = buf
+
+    def get_msgbuf(self) -> bytearray:
+        return self._buf
+
+
+class _SkimParser(mavlink.MAVLink):
+    """pymavlink's parser, but a frame whose message id the link does not decode is only
+    length- and CRC-checked (the cheap part: the CRC is C code) and returned as ``_Skimmed``;
+    unpacking the payload into a message object is most of a decode's cost. With a signing
+    key every frame goes through the full decode, which checks the signature."""
+
+    def __init__(self, link: Link, source_system: int, source_component: int) -> None:
+        super().__init__(None, source_system, source_component)
+        self._link = link
+
+    def decode(self, msgbuf: bytearray) -> mavlink.MAVLink_message:
+        decoded = self._link.decoded_ids
+        if decoded is None or self.signing.secret_key is not None:
+            return super().decode(msgbuf)
+        if msgbuf[0] == mavlink.PROTOCOL_MARKER_V2:
+            header, signature = 10, 13 if msgbuf[2] & mavlink.MAVLINK_IFLAG_SIGNED else 0
+            msg_id = msgbuf[7] | msgbuf[8] << 8 | msgbuf[9] << 16
+        else:
+            header, signature, msg_id = 6, 0, msgbuf[5]
+        if msg_id in decoded:
+            return super().decode(msgbuf)
+        end = len(msgbuf) - 2 - signature
+        if msgbuf[1] != end - header:
+            raise mavlink.MAVError(f"invalid MAVLink message length in msgID {msg_id}")
+        kind = mavlink.mavlink_map.get(msg_id)
+        if kind is not None:
+            crc = mavlink.x25crc(msgbuf[1:end] + bytes((kind.crc_extra,))).crc
+            if crc != msgbuf[end] | msgbuf[end + 1] << 8:
+                raise mavlink.MAVError(f"invalid MAVLink CRC in msgID {msg_id}")
+        return _Skimmed(msg_id, msgbuf)  # type: ignore[return-value]

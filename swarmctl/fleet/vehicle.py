@@ -7,6 +7,13 @@ component. Autopilot differences come from the ``Flavour`` record, never from br
 The vehicle's tasks (link monitor, stream keeper, its own setpoint clock if it has no shared
 one) run in the ``TaskOwner`` given to ``start()`` (the fleet's); ``async with Vehicle(...)``
 makes one of its own. ``aclose()`` cancels them.
+
+Telemetry that cannot be true never becomes state: a non-finite value, a position farther from
+the last one than the vehicle can fly in between, a value outside its field's range, or a
+position the caller's ``position_guard`` refuses (the flight: off the mission map) is counted
+as bad telemetry and dropped, and ``on_bad_telemetry`` hears of it at the 1st, 10th, 100th...
+of each (message, reason). The link drops frames that claim this system from another source
+and tells ``on_source_conflict`` once per source.
 """
 
 from __future__ import annotations
@@ -17,7 +24,7 @@ import dataclasses
 import logging
 import math
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -69,6 +76,13 @@ class VehicleConfig:
     stream_check_s: float = 0.5
     #: seconds per vehicle second (the speedup): waits given in vehicle time are divided by it
     time_scale: float = 1.0
+    #: fastest the vehicle can move (m/s): 20 m/s is the top of both autopilots' own speed
+    #: limits (PX4 MPC_XY_VEL_MAX, ArduPilot WPNAV_SPEED 2000 cm/s), far above a tunnel search
+    max_speed_mps: float = 20.0
+    #: a position is a jump beyond ``jump_margin`` x max speed x elapsed + ``jump_slack_m``
+    #: (the margin and slack absorb EKF resets and a position stamped late)
+    jump_margin: float = 2.0
+    jump_slack_m: float = 2.0
 
 
 class Vehicle:
@@ -115,6 +129,15 @@ class Vehicle:
         self.on_refused: Callable[[Cell, str], None] | None = None
         self.on_link_change: Callable[[bool], None] | None = None
         self.on_watchdog: Callable[[], None] | None = None
+        #: a reason (e.g. "off_map") to refuse a LOCAL_POSITION_NED north, east, down
+        self.position_guard: Callable[[tuple[float, float, float]], str | None] | None = None
+        #: (message type, reason, count so far), at counts 1, 10, 100, ...
+        self.on_bad_telemetry: Callable[[str, str, int], None] | None = None
+        #: (source, bound source) once per source claiming this system from elsewhere
+        self.on_source_conflict: Callable[[str, str], None] | None = None
+        self.bad_telemetry: Counter[tuple[str, str]] = Counter()
+        self.conflicting_sources: list[tuple[str, str]] = []
+        self._position_t: tuple[float, float] | None = None  # (vehicle s, wall s) of position
         self._health_bits: int | None = None
         self._ekf_flags: int | None = None
         self._landed_state: int | None = None
@@ -122,6 +145,7 @@ class Vehicle:
         self._listeners: dict[str, list[Callable[[mavlink.MAVLink_message], None]]] = defaultdict(
             list
         )
+        self._kinds = set(_HANDLERS)  # what the link decodes for this vehicle
         self._updated = asyncio.Event()
         self._commander = Commander(link.mav, self._send, self._command_target)
         self._own_clock = clock is None
@@ -134,7 +158,7 @@ class Vehicle:
         self.streams: StreamKeeper | None = None
         #: called with each stream request's outcome (for the flight's events)
         self.on_stream_request: Callable[[StreamStatus], None] | None = None
-        link.subscribe(sysid, self.handle)
+        self._subscribe()
 
     # -- lifecycle -------------------------------------------------------------------------
     def start(self, tasks: TaskOwner) -> None:
@@ -233,6 +257,17 @@ class Vehicle:
     def add_listener(self, msg_type: str, fn: Callable[[mavlink.MAVLink_message], None]) -> None:
         """Call ``fn`` with every ``msg_type`` message from any component of this system."""
         self._listeners[msg_type].append(fn)
+        if msg_type not in self._kinds:
+            self._kinds.add(msg_type)
+            self._subscribe()
+
+    def _subscribe(self) -> None:
+        self.link.subscribe(self.sysid, self.handle, self._kinds, self._source_conflict)
+
+    def _source_conflict(self, source: str, bound: str) -> None:
+        self.conflicting_sources.append((source, bound))
+        if self.on_source_conflict is not None:
+            self._call(self.on_source_conflict, source, bound)
 
     # -- incoming --------------------------------------------------------------------------
     def handle(self, msg: mavlink.MAVLink_message) -> None:
@@ -245,6 +280,11 @@ class Vehicle:
         if comp == self.compid:
             if self.streams is not None:
                 self.streams.heard(msg.get_msgId())
+            check = _CHECKS.get(kind)
+            problem = check(self, msg) if check is not None else None
+            if problem is not None:
+                self._bad(kind, problem)
+                return
             handler = _HANDLERS.get(kind)
             if handler is not None:
                 handler(self, msg)
@@ -267,10 +307,42 @@ class Vehicle:
     def _local_position(self, msg: mavlink.MAVLink_message) -> None:
         self.position_ned = (msg.x, msg.y, msg.z)
         self.velocity_ned = (msg.vx, msg.vy, msg.vz)
+        self._position_t = (msg.time_boot_ms / 1000.0, time.monotonic())
         self._boot_time(msg.time_boot_ms)
 
-    def _sys_time(self, msg: mavlink.MAVLink_message) -> None:
-        self._boot_time(msg.time_boot_ms)
+    # -- telemetry that cannot be true -------------------------------------------------------
+    def _bad(self, kind: str, reason: str) -> None:
+        key = (kind, reason)
+        self.bad_telemetry[key] += 1
+        count = self.bad_telemetry[key]
+        if self.on_bad_telemetry is not None and _power_of_ten(count):
+            self._call(self.on_bad_telemetry, kind, reason, count)
+
+    def _position_problem(self, msg: mavlink.MAVLink_message) -> str | None:
+        position = (msg.x, msg.y, msg.z)
+        if not all(math.isfinite(x) for x in (*position, msg.vx, msg.vy, msg.vz)):
+            return "non_finite"
+        if self.position_ned is not None and self._position_t is not None:
+            then_s, then_wall = self._position_t
+            elapsed = msg.time_boot_ms / 1000.0 - then_s
+            if elapsed > -_REBOOT_BACKSTEP_S:  # a reboot restarts the position: no jump test
+                # the vehicle's clock, but never much more than the wall time that passed:
+                # a stamp far ahead must not license any jump
+                wall = (time.monotonic() - then_wall) * self.config.time_scale + 1.0
+                elapsed = min(max(0.0, elapsed), wall)
+                c = self.config
+                reach = c.jump_margin * c.max_speed_mps * elapsed + c.jump_slack_m
+                if math.dist(position, self.position_ned) > reach:
+                    return "jump"
+        if self.position_guard is not None:
+            return self.position_guard(position)
+        return None
+
+    def _battery_problem(self, msg: mavlink.MAVLink_message) -> str | None:
+        return None if -1 <= msg.battery_remaining <= 100 else "out_of_range"
+
+    def _landed_state_problem(self, msg: mavlink.MAVLink_message) -> str | None:
+        return None if 0 <= msg.landed_state <= 4 else "out_of_range"  # MAV_LANDED_STATE
 
     def _boot_time(self, time_boot_ms: int) -> None:
         t = time_boot_ms / 1000.0
@@ -676,10 +748,23 @@ async def _poll(predicate: Callable[[], bool], timeout_s: float, step_s: float =
     return True
 
 
+def _power_of_ten(n: int) -> bool:
+    while n % 10 == 0:
+        n //= 10
+    return n == 1
+
+
+#: checks of the autopilot's messages before they become state: a reason to drop, or None
+_CHECKS: dict[str, Callable[[Vehicle, mavlink.MAVLink_message], str | None]] = {
+    "LOCAL_POSITION_NED": Vehicle._position_problem,
+    "SYS_STATUS": Vehicle._battery_problem,
+    "BATTERY_STATUS": Vehicle._battery_problem,
+    "EXTENDED_SYS_STATE": Vehicle._landed_state_problem,
+}
+
 _HANDLERS: dict[str, Callable[[Vehicle, mavlink.MAVLink_message], None]] = {
     "HEARTBEAT": Vehicle._heartbeat,
     "LOCAL_POSITION_NED": Vehicle._local_position,
-    "SYS_TIME": Vehicle._sys_time,
     "SYS_STATUS": Vehicle._sys_status,
     "BATTERY_STATUS": Vehicle._battery,
     "HOME_POSITION": Vehicle._home_position,

@@ -17,6 +17,7 @@ from swarmctl.flight.options import (
     FlyOptions,
     LoopTiming,
 )
+from swarmctl.flight.telemetry import guard_telemetry
 from swarmctl.records import EventLog, TlogWriter
 
 if TYPE_CHECKING:
@@ -171,6 +172,7 @@ async def _fly_fleet(
     async with fleet:
         loop = MissionLoop(mission, options, speedup, timing, records, events, fleet.vehicles)
         loop.state.tasks.watch(fleet.check)  # a crashed fleet task aborts the flight too
+        guard_telemetry(loop.state, loop.recorder)
         return await loop.run()
 
 

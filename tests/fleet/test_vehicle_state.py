@@ -56,11 +56,13 @@ async def test_state_comes_from_the_autopilot_and_listeners_see_the_companion(li
 async def test_not_ready_vehicle_times_out_naming_the_system(link):
     from swarmctl.fleet import VehicleTimeoutError
 
-    for autopilot in (12, 3):
-        async with PeerAutopilot(link.local_address, PeerConfig(autopilot=autopilot, ready=False)):
-            async with Vehicle(link, 1) as v:
+    # one system per peer: a system stays bound to the address it was first heard from
+    for sysid, autopilot in ((1, 12), (2, 3)):
+        config = PeerConfig(sysid=sysid, autopilot=autopilot, ready=False)
+        async with PeerAutopilot(link.local_address, config):
+            async with Vehicle(link, sysid) as v:
                 await v.wait_connected(2.0)
                 t0 = time.monotonic()
-                with pytest.raises(VehicleTimeoutError, match="system 1: not ready"):
+                with pytest.raises(VehicleTimeoutError, match=f"system {sysid}: not ready"):
                     await v.wait_ready(0.3)
                 assert time.monotonic() - t0 < 0.5
