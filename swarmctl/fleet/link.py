@@ -13,7 +13,7 @@ routed (the forged-traffic probe of issue 10); the subscriber hears of each such
 stream peer that has gone (a closed TCP connection) frees its systems for the next one.
 
 Decoding is skimmed: subscribers say which message types they read, and a frame of any other
-type is framed, CRC-checked, counted and logged but never unpacked (``_SkimParser``). A
+type is framed, CRC-checked, counted and logged but never unpacked (``SkimParser``). A
 subscriber or observer that names no types makes the link decode everything.
 """
 
@@ -79,7 +79,7 @@ class Link:
         self.stats = LinkStats()
         #: encoder for everything we send; also builds messages (``link.mav.heartbeat_encode``)
         self.mav = self._new_mav()
-        self._parsers: dict[Peer, _SkimParser] = {}
+        self._parsers: dict[Peer, SkimParser] = {}
         self._bound: dict[int, Peer] = {}  # sysid -> the peer it belongs to
         self._conflicts: set[tuple[Peer, int]] = set()  # (peer, sysid) already reported
         self._subscribers: dict[int, _Subscriber] = {}
@@ -92,8 +92,8 @@ class Link:
         self._own_tasks = False
         self._started_s = time.monotonic()
 
-    def _new_mav(self) -> _SkimParser:
-        mav = _SkimParser(self, self.config.source_system, self.config.source_component)
+    def _new_mav(self) -> SkimParser:
+        mav = SkimParser(self, self.config.source_system, self.config.source_component)
         mav.robust_parsing = True
         if self.signing is not None:
             signing.configure(mav, self.signing)
@@ -188,8 +188,7 @@ class Link:
         parser = self._parsers.get(peer)
         if parser is None:
             parser = self._parsers[peer] = self._new_mav()
-        messages = parser.parse_buffer(data) or []
-        for msg in messages:
+        for msg in parser.frames(data):
             self._on_message(msg, peer)
 
     def _on_message(self, msg: mavlink.MAVLink_message | _Skimmed, peer: Peer) -> None:
@@ -201,7 +200,7 @@ class Link:
             return
         self.stats.packets_in += 1
         if self.tlog is not None:
-            self.tlog.write(bytes(msg.get_msgbuf()))
+            self.tlog.write(msg.get_msgbuf())
         if isinstance(msg, _Skimmed):
             self.stats.skimmed += 1
             return
@@ -281,41 +280,58 @@ class _Skimmed:
 
     __slots__ = ("msg_id", "_buf")
 
-    def __init__(self, msg_id: int, buf: bytearray) -> None:
+    def __init__(self, msg_id: int, buf: bytes) -> None:
         self.msg_id = msg_id
         self._buf = buf
 
-    def get_msgbuf(self) -> bytearray:
+    def get_msgbuf(self) -> bytes:
         return self._buf
 
 
-class _SkimParser(mavlink.MAVLink):
-    """pymavlink's parser, but a frame whose message id the link does not decode is only
-    length- and CRC-checked (the cheap part: the CRC is C code) and returned as ``_Skimmed``;
-    unpacking the payload into a message object is most of a decode's cost. With a signing
+class SkimParser(mavlink.MAVLink):
+    """pymavlink's parser that skims: a frame whose message id the link does not decode is
+    only length- and CRC-checked (the CRC is C code) and returned as ``_Skimmed``; unpacking a
+    payload into a message object is most of a decode's cost. ``skim`` also lets the link take
+    a datagram that is exactly one such frame without the byte-by-byte framing. With a signing
     key every frame goes through the full decode, which checks the signature."""
 
     def __init__(self, link: Link, source_system: int, source_component: int) -> None:
         super().__init__(None, source_system, source_component)
         self._link = link
 
-    def decode(self, msgbuf: bytearray) -> mavlink.MAVLink_message:
+    def skim(self, frame: bytes | bytearray) -> _Skimmed | None:
+        """``frame`` as ``_Skimmed`` when it is one whole, valid frame of a type the link does
+        not decode; None: parse or decode it the normal way (which also counts bad ones)."""
         decoded = self._link.decoded_ids
-        if decoded is None or self.signing.secret_key is not None:
-            return super().decode(msgbuf)
-        if msgbuf[0] == mavlink.PROTOCOL_MARKER_V2:
-            header, signature = 10, 13 if msgbuf[2] & mavlink.MAVLINK_IFLAG_SIGNED else 0
-            msg_id = msgbuf[7] | msgbuf[8] << 8 | msgbuf[9] << 16
+        if decoded is None or self.signing.secret_key is not None or len(frame) < 8:
+            return None
+        if frame[0] == mavlink.PROTOCOL_MARKER_V2 and len(frame) >= 12:
+            if frame[2] & ~mavlink.MAVLINK_IFLAG_SIGNED:
+                return None
+            header, signature = 10, 13 if frame[2] & mavlink.MAVLINK_IFLAG_SIGNED else 0
+            msg_id = frame[7] | frame[8] << 8 | frame[9] << 16
+        elif frame[0] == mavlink.PROTOCOL_MARKER_V1:
+            header, signature, msg_id = 6, 0, frame[5]
         else:
-            header, signature, msg_id = 6, 0, msgbuf[5]
-        if msg_id in decoded:
-            return super().decode(msgbuf)
-        end = len(msgbuf) - 2 - signature
-        if msgbuf[1] != end - header:
-            raise mavlink.MAVError(f"invalid MAVLink message length in msgID {msg_id}")
+            return None
+        end = header + frame[1]
+        if msg_id in decoded or len(frame) != end + 2 + signature:
+            return None
         kind = mavlink.mavlink_map.get(msg_id)
-        if kind is not None:
-            crc = mavlink.x25crc(msgbuf[1:end] + bytes((kind.crc_extra,))).crc
-            if crc != msgbuf[end] | msgbuf[end + 1] << 8:
-                raise mavlink.MAVError(f"invalid MAVLink CRC in msgID {msg_id}")
-        return _Skimmed(msg_id, msgbuf)  # type: ignore[return-value]
+        if kind is not None:  # an unknown id has no CRC extra: nothing to check it with
+            crc = mavlink.x25crc(bytes(frame[1:end]) + bytes((kind.crc_extra,))).crc
+            if crc != frame[end] | frame[end + 1] << 8:
+                return None
+        return _Skimmed(msg_id, bytes(frame))
+
+    def frames(self, data: bytes) -> list[mavlink.MAVLink_message | _Skimmed]:
+        """Every frame completed by ``data`` (bad ones as BAD_DATA messages)."""
+        if not self.buf_len():  # nothing pending: a datagram of one unread frame is skimmed
+            skimmed = self.skim(data)
+            if skimmed is not None:
+                return [skimmed]
+        return list(self.parse_buffer(data) or [])
+
+    def decode(self, msgbuf: bytearray) -> mavlink.MAVLink_message:
+        skimmed = self.skim(msgbuf)
+        return skimmed if skimmed is not None else super().decode(msgbuf)  # type: ignore[return-value]

@@ -195,3 +195,34 @@ async def test_tcp_client_retries_until_the_server_appears():
             assert await _until(lambda: len(heard) > 0, 5.0)
     assert [m.time_boot_ms for m in got[:3]] == [0, 1, 2]
     assert heard[0].get_type() == "HEARTBEAT" and heard[0].get_srcSystem() == 255
+
+
+async def test_frames_nobody_reads_are_skimmed_but_logged_and_bad_ones_still_counted(tmp_path):
+    path = tmp_path / "flight.tlog"
+    tlog = TlogWriter(path)
+    mav = mavlink.MAVLink(None, 9, 1)
+    attitude = mav.attitude_encode(7, 0.1, 0.2, 0.3, 0, 0, 0).pack(mav)
+    position = mav.local_position_ned_encode(8, 1.0, 0, 0, 0, 0, 0).pack(mav)
+    bad_crc = bytearray(attitude)
+    bad_crc[-1] ^= 0xFF
+    async with Link("udpin:127.0.0.1:0", tlog=tlog) as link:
+        got: list = []
+        link.subscribe(9, got.append, kinds={"LOCAL_POSITION_NED"})
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            # alone in a datagram (the skim fast path) and inside one (the parser's path)
+            for datagram in (attitude, position, attitude + position, bytes(bad_crc)):
+                s.sendto(datagram, link.local_address)
+            assert await _until(lambda: len(got) == 2 and link.stats.bad_packets == 1)
+            assert [m.get_type() for m in got] == ["LOCAL_POSITION_NED"] * 2
+            assert link.stats.skimmed == 2 and link.stats.packets_in == 4
+            link.add_observer(got.append)  # names no types: everything is decoded again
+            s.sendto(attitude, link.local_address)
+            assert await _until(lambda: any(m.get_type() == "ATTITUDE" for m in got))
+            assert link.stats.skimmed == 2
+    tlog.close()
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    received = []
+    while (m := log.recv_match()) is not None:
+        if m.get_srcSystem() == 9:
+            received.append(m.get_type())
+    assert received == ["ATTITUDE", "LOCAL_POSITION_NED"] * 2 + ["ATTITUDE"]
