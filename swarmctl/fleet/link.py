@@ -234,7 +234,7 @@ class Link:
 
     # -- send ------------------------------------------------------------------------------
     def send(self, msg: mavlink.MAVLink_message, target_system: int | None = None) -> None:
-        """Pack, log and send ``msg`` to the peer ``target_system`` was heard on (to every peer
+        """Pack, log and send ``msg`` to the peer ``target_system`` is bound to (to every peer
         when the system is unknown or ``target_system`` is None). Never blocks."""
         packet = msg.pack(self.mav)
         self.mav.seq = (self.mav.seq + 1) % 256
