@@ -8,18 +8,23 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import io
 import json
 import socket
 
+import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.bench.simulate import run_mission
 from swarmctl.fleet import Fleet, Vehicle
+from swarmctl.flight import FlyOptions, fly
 from swarmctl.flight.telemetry import off_map
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
 from tests.fleet.peer import PeerAutopilot, PeerConfig
-from tests.fly.conftest import MISSIONS, fly_quickstart
+from tests.fly.conftest import MISSIONS
+
+QUICKSTART = MISSIONS / "quickstart.yaml"
 
 #: forged bursts at most (one every 20 ms: far longer than the flight)
 MAX_BURSTS = 20_000
@@ -57,7 +62,8 @@ async def _forge(targets: list[tuple[str, int]], sent: list[int]) -> None:
             await asyncio.sleep(0.02)
 
 
-async def test_a_forger_claiming_both_systems_changes_nothing(tmp_path, monkeypatch):
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+async def test_a_forger_claiming_both_systems_changes_nothing(tmp_path, monkeypatch, autopilot):
     opened: list[Fleet] = []
     sent = [0]
     forger: list[asyncio.Task[None]] = []
@@ -72,12 +78,21 @@ async def test_a_forger_claiming_both_systems_changes_nothing(tmp_path, monkeypa
 
     monkeypatch.setattr(Fleet, "open", open_then_forge)
     try:
-        code, flight = await fly_quickstart(tmp_path)
+        code = await fly(
+            FlyOptions(
+                mission_path=QUICKSTART,
+                logs_dir=tmp_path,
+                live=False,
+                out=io.StringIO(),
+                autopilot=autopilot,
+            )
+        )
     finally:
         for task in forger:
             task.cancel()
         await asyncio.gather(*forger, return_exceptions=True)
     assert code == 0
+    (flight,) = list(tmp_path.iterdir())
     report = json.loads((flight / "report.json").read_text())
     assert report["victims"]["found"] == report["victims"]["total"] == 2
     assert report["end_reason"] == "victims"
@@ -87,9 +102,7 @@ async def test_a_forger_claiming_both_systems_changes_nothing(tmp_path, monkeypa
         (e["step"], e["uav"], tuple(e["from"]), tuple(e["to"]))
         for e in iter_events(events, "decision")
     ]
-    clean = run_mission(
-        load_mission(MISSIONS / "quickstart.yaml"), stop_when="victims", keep_trace=True
-    )
+    clean = run_mission(load_mission(QUICKSTART), stop_when="victims", keep_trace=True)
     assert decisions == [(s, a, tuple(f), tuple(t)) for s, a, f, t in clean.trace]
     # the forger was heard, once per (source, system) that a UAV owns on that link
     (fleet,) = opened
