@@ -194,3 +194,38 @@ async def test_a_frame_from_another_address_is_never_routed_and_reported_once(li
             here = real.transport.get_extra_info("sockname")
             assert link.bound_peer(6) == here[:2]
             assert len(conflicts) == 1 and conflicts[0][1] == f"{here[0]}:{here[1]}"
+
+
+async def test_on_one_shared_network_a_forger_takes_neither_vehicle():
+    """The issue's setup: two ArduPilot mock vehicles on one UDP network, a forger beside
+    them claiming both; the fleet keeps their true state and still commands them."""
+    from sitl_mock import MockConfig, MockFleet
+    from sitl_mock.ports import free_udp_port
+    from swarmctl.fleet import FleetConfig, VehicleSpec
+
+    network = f"udp:127.0.0.1:{free_udp_port()}"
+    mock_cfg = MockConfig(count=2, autopilot="ardupilot", speedup=5.0, base_port=0,
+                          network=network, ekf_align_s=0)  # fmt: skip
+    sent = [0]
+    async with MockFleet(mock_cfg) as mock:
+        specs = [VehicleSpec("u0", (0, 0)), VehicleSpec("u1", (0, 1))]
+        config = FleetConfig(discover_timeout_s=5.0)
+        async with Fleet(specs, 2.0, network=mock.endpoints[0], config=config) as fleet:
+            vehicles = list(fleet.vehicles.values())
+            await asyncio.gather(*(v.wait_ready(10.0) for v in vehicles))
+            (link,) = fleet.links.values()
+            forger = asyncio.create_task(_forge([("127.0.0.1", link.local_address[1])], sent))
+            try:
+                for v in vehicles:
+                    await v.set_mode("GUIDED")
+                    await v.arm()  # acked by the vehicle, not by the forger's COMMAND_ACKs
+                await _until(lambda: link.stats.source_conflicts > 100, "the forger heard")
+                for v in vehicles:
+                    assert v.armed and v.mode_name == "GUIDED"
+                    assert v.position_ned is not None and abs(v.position_ned[0]) < 1.0
+                    assert v.battery_percent is not None and v.battery_percent > 50
+                    assert len(v.conflicting_sources) == 1
+                    await v.disarm()
+            finally:
+                forger.cancel()
+                await asyncio.gather(forger, return_exceptions=True)
