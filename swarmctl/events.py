@@ -40,6 +40,8 @@ class MissionStart(Event):
     cell_size_m: float
     starts: dict[str, list[int]]
     speedup: float
+    #: the mission file flown, so ``fly --resume`` can find it again
+    mission_file: str
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,10 @@ class Arrived(Event):
     step: int
     uav: str
     cell: list[int]
+    #: the range scan taken there, as the engine integrated it: ``fly --resume`` rebuilds the
+    #: belief from these
+    scan_cm: list[int]
+    max_cm: int
 
 
 @dataclass(frozen=True)
@@ -184,6 +190,17 @@ class BeliefMap(Event):
 
 
 @dataclass(frozen=True)
+class Resumed(Event):
+    TYPE: ClassVar[str] = "resumed"
+    #: the record's last event before the controller was cut off
+    after_t: float
+    after_event: str
+    step: int
+    airborne: list[str]
+    landed: list[str]
+
+
+@dataclass(frozen=True)
 class MissionEnd(Event):
     TYPE: ClassVar[str] = "mission_end"
     reason: str
@@ -218,6 +235,7 @@ EVENT_TYPES: dict[str, type[Event]] = {
         SetpointRefused,
         Failed,
         BeliefMap,
+        Resumed,
         MissionEnd,
     )
 }

@@ -89,6 +89,15 @@ def to_json(d: Debrief) -> dict[str, Any]:
                 "last_packet_t": d.cut_off.last_packet_t_s,
                 "last_packet_utc": d.cut_off.utc,
             },
+            "resumes": [
+                {
+                    "t": r.at_t_s,
+                    "after_t": r.after_t_s,
+                    "after_event": r.after_event,
+                    "step": r.step,
+                }
+                for r in d.resumes
+            ],
         },
         "mission": None
         if d.mission is None

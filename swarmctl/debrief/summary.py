@@ -142,6 +142,24 @@ class CutOff:
 
 
 @dataclass(frozen=True)
+class Resumption:
+    """Where ``fly --resume`` took a cut-off record over: the record's last event before the
+    cut, and the mission time and joint step the search went on from."""
+
+    at_t_s: float
+    after_t_s: float
+    after_event: str
+    step: int
+
+    @property
+    def text(self) -> str:
+        return (
+            f"controller cut off after {self.after_event} at {self.after_t_s:.2f} s; "
+            f"resumed (fly --resume) at {self.at_t_s:.2f} s from joint step {self.step}"
+        )
+
+
+@dataclass(frozen=True)
 class Damage:
     """What reading the records skipped: garbage in the tlog, broken lines in the events."""
 
@@ -166,6 +184,7 @@ class Debrief:
     end_t_s: float
     cut_off: CutOff | None = None
     damage: Damage = Damage(0, 0, 0)
+    resumes: tuple[Resumption, ...] = ()
 
 
 def build_debrief(flight: Flight) -> Debrief:
@@ -187,6 +206,17 @@ def build_debrief(flight: Flight) -> Debrief:
     mission = next((e for e in flight.events if e["type"] == schema.MissionStart.TYPE), None)
     cut = cut_off(flight, clock)
     notes = list(flight.notes)
+    resumes = tuple(
+        Resumption(
+            round(_event_time(e, clock), 3),
+            float(e["after_t"]) if is_num(e.get("after_t")) else 0.0,
+            str(e.get("after_event")),
+            int(e["step"]) if is_num(e.get("step")) else 0,
+        )
+        for e in flight.events
+        if e["type"] == schema.Resumed.TYPE
+    )
+    notes += [r.text for r in resumes]
     if cut is not None:
         notes.append(cut.text)
         at = max(cut.last_event_t_s, cut.last_packet_t_s or cut.last_event_t_s)
@@ -212,6 +242,7 @@ def build_debrief(flight: Flight) -> Debrief:
         end_t,
         cut,
         damage,
+        resumes,
     )
 
 
@@ -355,6 +386,9 @@ def _event_text(e: dict[str, Any]) -> str | None:
         schema.SetpointRefused.TYPE: f"setpoint refused{at}: {e.get('reason')}",
         schema.COLLISION: f"collision ({e.get('kind')}){at}",
         schema.Failed.TYPE: f"failed: {e.get('reason')}",
+        schema.Resumed.TYPE: f"resumed after the controller was cut off at {e.get('after_t')} s "
+        f"({e.get('after_event')}): step {e.get('step')}, airborne {e.get('airborne')}, "
+        f"landed {e.get('landed')}",
         schema.MissionEnd.TYPE: f"mission end: {e.get('reason')}, "
         f"{e.get('victims_found')} victims, {e.get('steps')} steps, {e.get('mission_time_s')} s",
     }

@@ -20,6 +20,7 @@ from swarmctl.flight.options import (
     MOCK_CONNECT_TIMEOUT_S,
     MOCK_READY_TIMEOUT_S,
 )
+from swarmctl.flight.resume import read_record
 from swarmctl.flight.sitl import parse_sitl
 
 #: Default speedup of the embedded mock: a bundled mission flies in well under a minute.
@@ -27,7 +28,21 @@ DEFAULT_MOCK_SPEEDUP = 10.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("mission", type=Path, help="mission file (YAML)")
+    parser.add_argument(
+        "mission",
+        type=Path,
+        nargs="?",
+        default=None,
+        help="mission file (YAML); with --resume, the record's own by default",
+    )
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        metavar="DIR",
+        default=None,
+        help="continue the mission of this record folder after its controller was killed: "
+        "the vehicles are taken over again and the record is appended to (docs/fly.md)",
+    )
     parser.add_argument(
         "--speedup",
         type=float,
@@ -96,12 +111,19 @@ def run(args: argparse.Namespace) -> int:
         value = getattr(args, flag)
         if value is not None and not value > 0:
             raise UserError(f"--{flag.replace('_', '-')} must be positive, got {value:g}")
+    mission_path, speedup = args.mission, args.speedup
+    if args.resume is not None:
+        record = read_record(args.resume)
+        mission_path = mission_path or record.mission_file
+        speedup = speedup or record.speedup
+    elif mission_path is None:
+        raise UserError("fly: a mission file, or --resume DIR, is needed")
     sitl = parse_sitl(args.sitl) if args.sitl is not None else None
     if args.qtables is not None and not args.qtables.exists():
         raise UserError(f"--qtables: {args.qtables}: no such file or directory")
     options = FlyOptions(
-        mission_path=args.mission,
-        speedup=args.speedup,
+        mission_path=mission_path,
+        speedup=speedup,
         default_mock_speedup=DEFAULT_MOCK_SPEEDUP,
         autopilot=args.autopilot,
         logs_dir=args.logs,
@@ -113,5 +135,6 @@ def run(args: argparse.Namespace) -> int:
         sitl=sitl,
         qtables=args.qtables,
         out=sys.stdout,
+        resume=args.resume,
     )
     return asyncio.run(fly(options))

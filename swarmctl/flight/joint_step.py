@@ -81,7 +81,16 @@ class JointSteps:
     def after_advance(self, observations: dict[str, Observation]) -> None:
         engine = self.state.planning
         for uid, obs in observations.items():
-            self.recorder.emit(ev.Arrived(engine.step, uid, list(obs.cell)))
+            scan = obs.scan
+            self.recorder.emit(
+                ev.Arrived(
+                    engine.step,
+                    uid,
+                    list(obs.cell),
+                    list(scan.distances_cm),
+                    scan.max_distance_cm,
+                )
+            )
         for cell, (uid, step) in engine.found_victims.items():
             if cell not in self.state.victims_seen:
                 self.state.victims_seen.add(cell)

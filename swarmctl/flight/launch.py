@@ -17,6 +17,7 @@ from swarmctl.flight.options import (
     FlyOptions,
     LoopTiming,
 )
+from swarmctl.flight.resume import EVENTS_NAME, close_cut_line
 from swarmctl.records import EventLog, TlogWriter
 
 if TYPE_CHECKING:
@@ -36,7 +37,16 @@ async def fly(options: FlyOptions) -> int:
     external = mission_is_external(mission)
     speedup = options.speedup or (1.0 if external else options.default_mock_speedup)
     signing = _signing(mission)
-    records = _records_dir(options.logs_dir, mission.name)
+    if options.resume is not None:
+        if not external or options.sitl is not None:
+            raise UserError(
+                "--resume: the mission names no vehicles to connect to (the embedded mock, "
+                "like --sitl instances, stopped with the controller that was killed)"
+            )
+        records = options.resume
+        close_cut_line(records / EVENTS_NAME)
+    else:
+        records = _records_dir(options.logs_dir, mission.name)
     tlog = TlogWriter(records / "flight.tlog")
     events = EventLog(records / "events.jsonl")
     try:

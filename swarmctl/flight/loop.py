@@ -26,6 +26,7 @@ from swarmctl.flight.perception import PerceptionDecoder
 from swarmctl.flight.preflight import Preflight
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder, stdout
+from swarmctl.flight.resume import Resume, read_record
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import MissionAborted, Uav
 from swarmctl.mission import Mission
@@ -85,7 +86,10 @@ class MissionLoop:
         try:
             async with s.tasks:  # cancels and awaits the side tasks on every path
                 try:
-                    await self.preflight.run()
+                    if s.options.resume is not None:
+                        await Resume(read_record(s.options.resume), s, self.preflight).run()
+                    else:
+                        await self.preflight.run()
                     await self.steps.search()
                     await self.steps.come_home()
                 except asyncio.CancelledError:

@@ -51,6 +51,8 @@ class FlyOptions:
     qtables: Path | None = None
     out: TextIO | None = None
     tty: bool | None = None
+    #: a cut-off record folder whose mission this flight continues (swarmctl.flight.resume)
+    resume: Path | None = None
 
 
 @dataclass(frozen=True)

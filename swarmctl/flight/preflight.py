@@ -17,6 +17,8 @@ from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import MissionAborted, Uav, UavState
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
+from swarmctl.wire.grid import Cell
+from swarmctl.wire.sensor import Observation
 
 #: takeoff is done when the altitude has stayed this close to the mission's for this many
 #: vehicle seconds (passing through the band on the way to another altitude does not count)
@@ -54,38 +56,14 @@ class Preflight:
                 cell_size_m=m.cell_size_m,
                 starts={u.id: list(u.start) for u in s.uavs.values()},
                 speedup=s.speedup,
+                mission_file=str(s.options.mission_path.resolve()),
             )
         )
         for u in s.uavs.values():
-            v = u.vehicle
-            self.recorder.emit(
-                ev.VehicleSeen(
-                    uav=u.id,
-                    sysid=v.sysid,
-                    autopilot=v.flavour.name if v.flavour else None,
-                    endpoint=v.link.endpoint.text,
-                )
-            )
-            v.on_link_change = lambda ok, u=u: self.reactions.link_change(u, ok)
-            v.on_watchdog = lambda u=u: self.reactions.failsafe(
-                u, "watchdog", "setpoint stream stopped"
-            )
-            v.on_refused = lambda cell, reason, u=u: self.recorder.emit(
-                ev.SetpointRefused(u.id, list(cell), reason)
-            )
-            v.on_stream_request = lambda status, u=u: self.recorder.emit(
-                ev.StreamRequest(
-                    uav=u.id,
-                    message=status.request.name,
-                    rate_hz=status.request.rate_hz,
-                    method=status.method,
-                    result=status.result,
-                )
-            )
-            v.add_listener("OBSTACLE_DISTANCE", functools.partial(self.reactions.perceive, u))
-            v.add_listener("LANDING_TARGET", functools.partial(self.reactions.perceive, u))
-            v.add_listener("STATUSTEXT", functools.partial(self.reactions.statustext, u))
-        await self.reactions.ticking(asyncio.gather(*(self._prepare(u) for u in s.uavs.values())))
+            self.attach(u)
+        await self.reactions.ticking(
+            asyncio.gather(*(self.prepare(u, u.start) for u in s.uavs.values()))
+        )
         for u in s.uavs.values():
             s.boot0[u.id] = u.vehicle.time_boot_s or 0.0
         observations = await self.steps.fly_to({u.id: u.start for u in s.uavs.values()}, True)
@@ -93,15 +71,57 @@ class Preflight:
         missing = [uid for uid in observations if uid not in scans]
         if missing:
             raise MissionAborted(f"no perception (OBSTACLE_DISTANCE) from {', '.join(missing)}")
-        engine = self._make_engine()
-        s.engine = engine
-        engine.start(scans)
-        for u in s.uavs.values():
-            u.vehicle.target_guard = lambda cell, u=u: self.reactions.guard(u, cell)
-            self.recorder.set_state(u, UavState.SEARCHING)
-        self.steps.after_advance(scans)
+        self.begin_search(self.make_engine(), scans, scans)
 
-    def _make_engine(self) -> MissionEngine:
+    def begin_search(
+        self,
+        engine: MissionEngine,
+        first: dict[str, Observation],
+        fresh: dict[str, Observation],
+    ) -> None:
+        """The engine starts on every UAV's ``first`` scan; those with a ``fresh`` one (all of
+        them in a new flight; a resumed flight's taken-over UAVs) search."""
+        self.state.engine = engine
+        engine.start(first)
+        for u in self.state.uavs.values():
+            u.vehicle.target_guard = lambda cell, u=u: self.reactions.guard(u, cell)
+            if u.id in fresh:
+                self.recorder.set_state(u, UavState.SEARCHING)
+        self.steps.after_advance(fresh)
+
+    def attach(self, u: Uav) -> None:
+        """Record the vehicle and route its callbacks and messages to the reactions (a
+        resumed flight attaches its vehicles the same way)."""
+        v = u.vehicle
+        self.recorder.emit(
+            ev.VehicleSeen(
+                uav=u.id,
+                sysid=v.sysid,
+                autopilot=v.flavour.name if v.flavour else None,
+                endpoint=v.link.endpoint.text,
+            )
+        )
+        v.on_link_change = lambda ok, u=u: self.reactions.link_change(u, ok)
+        v.on_watchdog = lambda u=u: self.reactions.failsafe(
+            u, "watchdog", "setpoint stream stopped"
+        )
+        v.on_refused = lambda cell, reason, u=u: self.recorder.emit(
+            ev.SetpointRefused(u.id, list(cell), reason)
+        )
+        v.on_stream_request = lambda status, u=u: self.recorder.emit(
+            ev.StreamRequest(
+                uav=u.id,
+                message=status.request.name,
+                rate_hz=status.request.rate_hz,
+                method=status.method,
+                result=status.result,
+            )
+        )
+        v.add_listener("OBSTACLE_DISTANCE", functools.partial(self.reactions.perceive, u))
+        v.add_listener("LANDING_TARGET", functools.partial(self.reactions.perceive, u))
+        v.add_listener("STATUSTEXT", functools.partial(self.reactions.statustext, u))
+
+    def make_engine(self) -> MissionEngine:
         m = self.state.mission
         config = EngineConfig(
             shape=m.world.shape,
@@ -134,8 +154,9 @@ class Preflight:
                 self.recorder.emit(ev.Retry(u.id, exc.call, str(exc)))
                 await asyncio.sleep(RETRY_WAIT_S / self.state.speedup)
 
-    async def _prepare(self, u: Uav) -> None:
-        """Ready, arm, take off, enter offboard: waits on what the autopilot says."""
+    async def prepare(self, u: Uav, cell: Cell) -> None:
+        """Ready, arm, take off, enter offboard holding ``cell`` (the start cell; where a
+        resumed flight's landed UAV stands): waits on what the autopilot says."""
         v, alt = u.vehicle, self.state.mission.flight.altitude_m
         timing = self.state.timing
         try:
@@ -160,11 +181,11 @@ class Preflight:
                     f"{u.id}: did not settle at {alt:g} m after takeoff "
                     f"(at {v.altitude_m if v.altitude_m is not None else float('nan'):.2f} m)"
                 )
-            u.target = u.start
-            v.set_target(u.start, alt)
+            u.target = cell
+            v.set_target(cell, alt)
             await v.start_offboard()
         except VehicleTimeoutError as exc:  # its message names the system
             raise MissionAborted(f"{u.id}: {exc}") from exc
         except (CommandError, TimeoutError) as exc:
             raise MissionAborted(f"{u.id} (system {v.sysid}): {exc}") from exc
-        self.recorder.emit(ev.TakeOff(u.id, list(u.start)))
+        self.recorder.emit(ev.TakeOff(u.id, list(cell)))
