@@ -64,9 +64,7 @@ def kill_mid_search(mission: Path, logs: Path, steps: int = 2) -> Path:
 
 
 @pytest.mark.slow
-def test_a_killed_controller_is_resumed_and_finishes_the_mission(
-    quickstart_copy, tmp_path, capsys
-):
+def test_a_killed_controller_is_resumed_and_finishes_the_mission(quickstart_copy, tmp_path, capsys):
     plain, mission, base = per_vehicle_missions(quickstart_copy)
     mock = _mock(plain, "--count", "2", "--base-port", str(base))
     try:
