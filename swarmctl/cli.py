@@ -32,6 +32,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "fly a learner over repeated missions, carrying its Q-tables",
     ),
     "sweep": ("swarmctl.bench.sweep", "run a grid of planner, map, fleet and sensor settings"),
+    "drill": ("swarmctl.drill.command", "fly the fault drills and print their verdicts"),
 }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -29,8 +30,24 @@ MOCK_TICK_S = 0.05
 MOCK_TICK_MAX_HZ = 250.0
 
 
+@dataclass(frozen=True)
+class FlightRun:
+    """What one ``fly`` left: its exit code, its record folder, and how many events and tlog
+    packets it wrote there (what a reader of the record should find again)."""
+
+    code: int
+    records: Path
+    events_written: int
+    packets_written: int
+
+
 async def fly(options: FlyOptions) -> int:
     """Load the mission, start or connect the fleet, fly, land, report. Returns the exit code."""
+    return (await fly_run(options)).code
+
+
+async def fly_run(options: FlyOptions) -> FlightRun:
+    """``fly``, telling what it recorded and where."""
     from swarmctl.mission import load_mission
 
     mission = _with_qtables(load_mission(options.mission_path), options.qtables)
@@ -48,42 +65,54 @@ async def fly(options: FlyOptions) -> int:
     else:
         records = _records_dir(options.logs_dir, mission.name)
     tlog = TlogWriter(records / "flight.tlog")
-    events = EventLog(records / "events.jsonl")
+    events = EventLog(records / EVENTS_NAME)
     try:
-        if options.sitl is not None:
-            from swarmctl.flight.sitl import SitlFleet
-
-            speedup = options.speedup or 1.0
-            async with SitlFleet(
-                options.sitl, mission, records, speedup, options.mock_faults
-            ) as sitl:
-                flown = sitl.with_endpoints()
-                fleet = _fleet(flown, None, None, speedup, options, tlog, signing)
-                return await _fly_fleet(flown, options, speedup, records, events, fleet)
-        if external:
-            fleet = _fleet(mission, None, mission.network, speedup, options, tlog, signing)
-            return await _fly_fleet(mission, options, speedup, records, events, fleet)
-        from sitl_mock import MockConfig, MockFleet
-
-        config = MockConfig(
-            count=len(mission.fleet),
-            autopilot=options.autopilot,
-            mission=mission,
-            speedup=speedup,
-            base_port=0,
-            faults=options.mock_faults,
-            signing_key=signing.key if signing is not None else None,
-            tick_hz=mock_tick_hz(speedup),
-        )
-        async with MockFleet(config) as mock:
-            endpoints = list(mock.endpoints)
-            network = endpoints[0] if len(endpoints) == 1 and len(mission.fleet) > 1 else None
-            per_vehicle = None if network else endpoints
-            fleet = _fleet(mission, per_vehicle, network, speedup, options, tlog, signing)
-            return await _fly_fleet(mission, options, speedup, records, events, fleet)
+        code = await _fly_recorded(options, mission, speedup, signing, records, events, tlog)
     finally:
         events.close()
         tlog.close()
+    return FlightRun(code, records, events.count, tlog.packets)
+
+
+async def _fly_recorded(
+    options: FlyOptions,
+    mission: Mission,
+    speedup: float,
+    signing: SigningConfig | None,
+    records: Path,
+    events: EventLog,
+    tlog: TlogWriter,
+) -> int:
+    external = mission_is_external(mission)
+    if options.sitl is not None:
+        from swarmctl.flight.sitl import SitlFleet
+
+        speedup = options.speedup or 1.0
+        async with SitlFleet(options.sitl, mission, records, speedup, options.mock_faults) as sitl:
+            flown = sitl.with_endpoints()
+            fleet = _fleet(flown, None, None, speedup, options, tlog, signing)
+            return await _fly_fleet(flown, options, speedup, records, events, fleet)
+    if external:
+        fleet = _fleet(mission, None, mission.network, speedup, options, tlog, signing)
+        return await _fly_fleet(mission, options, speedup, records, events, fleet)
+    from sitl_mock import MockConfig, MockFleet
+
+    config = MockConfig(
+        count=len(mission.fleet),
+        autopilot=options.autopilot,
+        mission=mission,
+        speedup=speedup,
+        base_port=0,
+        faults=options.mock_faults,
+        signing_key=signing.key if signing is not None else None,
+        tick_hz=mock_tick_hz(speedup),
+    )
+    async with MockFleet(config) as mock:
+        endpoints = list(mock.endpoints)
+        network = endpoints[0] if len(endpoints) == 1 and len(mission.fleet) > 1 else None
+        per_vehicle = None if network else endpoints
+        fleet = _fleet(mission, per_vehicle, network, speedup, options, tlog, signing)
+        return await _fly_fleet(mission, options, speedup, records, events, fleet)
 
 
 def _with_qtables(mission: Mission, qtables: Path | None) -> Mission:

@@ -1,0 +1,40 @@
+"""``swarmctl drill [--all | NAME...]``: fly the fault drills and print their verdicts
+(docs/reliability.md). Exit 0 only if every drill flown passed."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from swarmctl.drill.catalog import DRILLS
+from swarmctl.drill.run import DrillResult, run_drill
+from swarmctl.drill.table import markdown, text
+from swarmctl.errors import UserError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("names", nargs="*", metavar="NAME", help=f"drills: {', '.join(DRILLS)}")
+    parser.add_argument("--all", action="store_true", help="every drill")
+    parser.add_argument(
+        "--logs", type=Path, default=Path("logs/drills"), help="where the records go"
+    )
+    parser.add_argument(
+        "--markdown", action="store_true", help="the table as Markdown (docs/reliability.md)"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.all == bool(args.names):
+        raise UserError("drill: name the drills, or --all (not both)")
+    unknown = [n for n in args.names if n not in DRILLS]
+    if unknown:
+        raise UserError(f"drill: no drill {unknown[0]!r}; the drills: {', '.join(DRILLS)}")
+    names = list(DRILLS) if args.all else list(dict.fromkeys(args.names))
+    results: list[DrillResult] = []
+    for name in names:
+        result = run_drill(DRILLS[name], args.logs)
+        results.append(result)
+        if not args.markdown:
+            print(f"{name}: {'pass' if result.passed else 'FAIL'} ({result.records})", flush=True)
+    print(markdown(results) if args.markdown else "\n" + text(results), end="", flush=True)
+    return 0 if all(r.passed for r in results) else 1
