@@ -47,9 +47,10 @@ class Figures:
     victims_reachable: int
     collisions: int
     bad_setpoints: int
-    events_written: int
+    #: None: not known (the controller crashed before it could tell)
+    events_written: int | None
     events_read: int
-    packets_written: int
+    packets_written: int | None
     packets_read: int
     left_armed: int
     end_reason: str | None
@@ -57,11 +58,16 @@ class Figures:
     events: tuple[dict[str, object], ...]
 
 
+def known(n: int | None) -> str:
+    """A count as shown, ``?`` when it is not known."""
+    return "?" if n is None else str(n)
+
+
 def audit(
     folder: Path,
     mission: Mission,
-    events_written: int,
-    packets_written: int,
+    events_written: int | None,
+    packets_written: int | None,
     exclude: Collection[bytes] = (),
 ) -> Figures:
     """The figures of the flight recorded in ``folder`` (``exclude``: raw frames forged by

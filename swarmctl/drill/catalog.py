@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from swarmctl import events as ev
-from swarmctl.drill.audit import Figures
+from swarmctl.drill.audit import Figures, known
 
 DRILLS_DIR = Path(__file__).resolve().parents[2] / "missions" / "drills"
 
@@ -35,11 +35,11 @@ def common_checks(f: Figures) -> list[tuple[str, bool]]:
             f.bad_setpoints == 0,
         ),
         (
-            f"every event recorded ({f.events_read}/{f.events_written})",
+            f"every event recorded ({f.events_read}/{known(f.events_written)})",
             f.events_read == f.events_written,
         ),
         (
-            f"every packet recorded ({f.packets_read}/{f.packets_written})",
+            f"every packet recorded ({f.packets_read}/{known(f.packets_written)})",
             f.packets_read == f.packets_written,
         ),
         (f"no UAV left armed ({f.left_armed})", f.left_armed == 0),

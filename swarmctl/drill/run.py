@@ -49,16 +49,34 @@ def run_drill(drill: Drill, logs: Path) -> DrillResult:
     where = logs / drill.name
     mission = load_mission(drill.mission)
     exclude: set[bytes] = set()
-    if drill.harness == "kill":
-        run = _kill_and_resume(drill, where, len(mission.fleet))
-    elif drill.harness == "forger":
-        with Forger(where) as forger:
+    crash: str | None = None
+    try:
+        if drill.harness == "kill":
+            run = _kill_and_resume(drill, where, len(mission.fleet))
+        elif drill.harness == "forger":
+            with Forger(where) as forger:
+                try:
+                    run = asyncio.run(fly_run(_options(drill, where)))
+                finally:
+                    exclude = forger.sent
+        else:
             run = asyncio.run(fly_run(_options(drill, where)))
-        exclude = forger.sent
-    else:
-        run = asyncio.run(fly_run(_options(drill, where)))
-    figures = audit(run.records, mission, run.events_written, run.packets_written, exclude)
-    return DrillResult(drill, figures, drill.verdict(figures), time.monotonic() - t0, run.records)
+    except Exception as exc:  # noqa: BLE001 - a crashed flight is a failed drill, not the end
+        crash = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        run = FlightRun(-1, _newest_record(where), -1, -1)
+    written = (None, None) if crash else (run.events_written, run.packets_written)
+    figures = audit(run.records, mission, *written, exclude)
+    checks = drill.verdict(figures)
+    checks.insert(0, (f"controller ran to its end ({crash or f'exit {run.code}'})", not crash))
+    return DrillResult(drill, figures, checks, time.monotonic() - t0, run.records)
+
+
+def _newest_record(where: Path) -> Path:
+    """The record folder a crashed flight left (the newest under ``where``)."""
+    folders = sorted((p for p in where.glob("*/events.jsonl")), key=lambda p: p.stat().st_mtime)
+    if not folders:
+        raise RuntimeError(f"the drill's flight left no record under {where}")
+    return folders[-1].parent
 
 
 def _options(drill: Drill, logs: Path) -> FlyOptions:

@@ -4,6 +4,7 @@ hold the doc's table to this format."""
 
 from __future__ import annotations
 
+from swarmctl.drill.audit import known
 from swarmctl.drill.run import DrillResult
 
 COLUMNS = (
@@ -31,8 +32,8 @@ def rows(results: list[DrillResult]) -> list[list[str]]:
                 f"{f.victims_found}/{f.victims_reachable}",
                 str(f.collisions),
                 str(f.bad_setpoints),
-                f"{f.events_read}/{f.events_written}",
-                f"{f.packets_read}/{f.packets_written}",
+                f"{f.events_read}/{known(f.events_written)}",
+                f"{f.packets_read}/{known(f.packets_written)}",
                 str(f.left_armed),
                 f"{r.wall_s:.0f}",
                 "; ".join(r.failed_checks) or "-",
