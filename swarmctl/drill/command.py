@@ -8,7 +8,7 @@ from pathlib import Path
 
 from swarmctl.drill.catalog import DRILLS
 from swarmctl.drill.run import DrillResult, run_drill
-from swarmctl.drill.table import markdown, text
+from swarmctl.drill.table import TABLE_END, TABLE_START, markdown, text
 from swarmctl.errors import UserError
 
 
@@ -21,6 +21,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--markdown", action="store_true", help="the table as Markdown (docs/reliability.md)"
     )
+    parser.add_argument(
+        "--doc",
+        type=Path,
+        metavar="FILE.md",
+        default=None,
+        help="also put the Markdown table into FILE.md, between its drill table markers "
+        "(docs/reliability.md)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -30,6 +38,9 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise UserError(f"drill: no drill {unknown[0]!r}; the drills: {', '.join(DRILLS)}")
     names = list(DRILLS) if args.all else list(dict.fromkeys(args.names))
+    doc = args.doc.read_text(encoding="utf-8") if args.doc is not None else None
+    if doc is not None and (TABLE_START not in doc or TABLE_END not in doc):
+        raise UserError(f"--doc {args.doc}: no {TABLE_START} ... {TABLE_END} markers")
     results: list[DrillResult] = []
     for name in names:
         result = run_drill(DRILLS[name], args.logs)
@@ -37,4 +48,9 @@ def run(args: argparse.Namespace) -> int:
         if not args.markdown:
             print(f"{name}: {'pass' if result.passed else 'FAIL'} ({result.records})", flush=True)
     print(markdown(results) if args.markdown else "\n" + text(results), end="", flush=True)
+    if doc is not None:
+        head, rest = doc.split(TABLE_START, 1)
+        tail = rest.split(TABLE_END, 1)[1]
+        table = f"{TABLE_START}\n{markdown(results)}{TABLE_END}"
+        args.doc.write_text(head + table + tail, encoding="utf-8")
     return 0 if all(r.passed for r in results) else 1

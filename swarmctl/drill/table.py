@@ -7,6 +7,10 @@ from __future__ import annotations
 from swarmctl.drill.audit import known
 from swarmctl.drill.run import DrillResult
 
+#: where a document holds the table (docs/reliability.md; ``swarmctl drill --doc`` fills it)
+TABLE_START = "<!-- drill table: swarmctl drill --all --doc docs/reliability.md -->"
+TABLE_END = "<!-- end of drill table -->"
+
 COLUMNS = (
     "drill",
     "verdict",

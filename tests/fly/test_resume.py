@@ -5,62 +5,13 @@ mission in the same record folder, and replay reads it as one record with a resu
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
 
 from swarmctl.cli import main
+from swarmctl.drill.kill import kill_mid_search
 from swarmctl.records import read_events
 from tests.fly.test_fly_external import _mock, _stop, per_vehicle_missions
-
-#: bounds of the waits on the record (wall seconds; they end early on what they wait for)
-RECORD_WAIT_S = 120.0
-
-
-def _controller(mission: Path, logs: Path) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(
-        [sys.executable, "-m", "swarmctl", "fly", str(mission), "--logs", str(logs)]
-        + ["--no-live", "--speedup", "10"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-
-
-def wait_mid_search(logs: Path, proc: subprocess.Popen[bytes], steps: int) -> Path:
-    """The record folder once its search has made ``steps`` joint steps, with victims still
-    to find (read from events.jsonl as written; bounded in polls and wall time)."""
-    deadline = time.monotonic() + RECORD_WAIT_S
-    while time.monotonic() < deadline and proc.poll() is None:
-        for events in logs.glob("*/events.jsonl"):
-            got = read_events(events).events
-            arrived = [e for e in got if e["type"] == "arrived" and e["step"] >= steps]
-            if arrived:
-                found = sum(e["type"] == "victim_found" for e in got)
-                total = next(e["victims_total"] for e in got if e["type"] == "mission_start")
-                assert found < total, "every victim was found before the kill: not mid-search"
-                return events.parent
-        time.sleep(0.02)
-    raise AssertionError(f"no joint step {steps} in the record (controller exit {proc.poll()})")
-
-
-def kill_mid_search(mission: Path, logs: Path, steps: int = 2) -> Path:
-    """Fly ``mission`` in a controller process and SIGKILL it after ``steps`` joint steps;
-    returns its record folder."""
-    proc = _controller(mission, logs)
-    try:
-        folder = wait_mid_search(logs, proc, steps)
-        os.kill(proc.pid, signal.SIGKILL)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait(10)
-    assert proc.returncode == -signal.SIGKILL
-    return folder
 
 
 @pytest.mark.slow
@@ -68,7 +19,7 @@ def test_a_killed_controller_is_resumed_and_finishes_the_mission(quickstart_copy
     plain, mission, base = per_vehicle_missions(quickstart_copy)
     mock = _mock(plain, "--count", "2", "--base-port", str(base))
     try:
-        folder = kill_mid_search(mission, tmp_path / "logs")
+        folder = kill_mid_search(mission, tmp_path / "logs", speedup=10)
         before = read_events(folder / "events.jsonl").events
         assert not any(e["type"] == "mission_end" for e in before)
         code = main(["fly", "--resume", str(folder), "--no-live"])
