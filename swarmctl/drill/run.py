@@ -50,24 +50,28 @@ def run_drill(drill: Drill, logs: Path) -> DrillResult:
     mission = load_mission(drill.mission)
     exclude: set[bytes] = set()
     crash: str | None = None
+    out = io.StringIO()
     try:
         if drill.harness == "kill":
-            run = _kill_and_resume(drill, where, len(mission.fleet))
+            run = _kill_and_resume(drill, where, len(mission.fleet), out)
         elif drill.harness == "forger":
             with Forger(where) as forger:
                 try:
-                    run = asyncio.run(fly_run(_options(drill, where)))
+                    run = asyncio.run(fly_run(_options(drill, where, out)))
                 finally:
                     exclude = forger.sent
         else:
-            run = asyncio.run(fly_run(_options(drill, where)))
+            run = asyncio.run(fly_run(_options(drill, where, out)))
     except Exception as exc:  # noqa: BLE001 - a crashed flight is a failed drill, not the end
         crash = f"{type(exc).__name__}: {exc}".splitlines()[0]
         run = FlightRun(-1, _newest_record(where), -1, -1)
     written = (None, None) if crash else (run.events_written, run.packets_written)
     figures = audit(run.records, mission, *written, exclude)
     checks = drill.verdict(figures)
-    checks.insert(0, (f"controller ran to its end ({crash or f'exit {run.code}'})", not crash))
+    said = crash or f"exit {run.code}" + "".join(
+        f": {line.strip()}" for line in out.getvalue().splitlines() if "mission aborted:" in line
+    )
+    checks.insert(0, (f"controller ran to its end ({said})", crash is None and run.code == 0))
     return DrillResult(drill, figures, checks, time.monotonic() - t0, run.records)
 
 
@@ -79,18 +83,18 @@ def _newest_record(where: Path) -> Path:
     return folders[-1].parent
 
 
-def _options(drill: Drill, logs: Path) -> FlyOptions:
+def _options(drill: Drill, logs: Path, out: io.StringIO) -> FlyOptions:
     return FlyOptions(
         mission_path=drill.mission,
         speedup=drill.speedup,
         logs_dir=logs,
         live=False,
         mock_faults=drill.faults,
-        out=io.StringIO(),
+        out=out,
     )
 
 
-def _kill_and_resume(drill: Drill, where: Path, count: int) -> FlightRun:
+def _kill_and_resume(drill: Drill, where: Path, count: int, out: io.StringIO) -> FlightRun:
     """Kill the controller mid-search, resume it; the figures of written events and packets
     are those the cut record holds plus those the resumed controller wrote."""
     from sitl_mock.ports import free_udp_port_block
@@ -108,7 +112,7 @@ def _kill_and_resume(drill: Drill, where: Path, count: int) -> FlightRun:
                     mission_path=connected,
                     speedup=drill.speedup,
                     live=False,
-                    out=io.StringIO(),
+                    out=out,
                     resume=folder,
                 )
             )
