@@ -5,8 +5,10 @@ mission in the same record folder, and replay reads it as one record with a resu
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
+from pymavlink import mavutil
 
 from swarmctl.cli import main
 from swarmctl.drill.kill import kill_mid_search
@@ -49,3 +51,48 @@ def test_a_killed_controller_is_resumed_and_finishes_the_mission(quickstart_copy
     assert doc["totals"]["victims_found"] == 2
     kinds = [entry["kind"] for entry in doc["timeline"]]
     assert kinds.count("resumed") == 1 and kinds.count("mission_start") == 1
+
+
+def _land_and_wait_disarmed(port: int) -> None:
+    """As an operator would after the controller died: tell the vehicle on ``port`` to land
+    (PX4 AUTO.LAND by DO_SET_MODE) and wait until its heartbeat says disarmed (bounded in
+    messages and wall time)."""
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=250)
+    try:
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+        assert hb is not None, f"no heartbeat on {port}"
+        target = hb.get_srcSystem()
+        deadline = time.monotonic() + 60
+        for _ in range(20000):
+            if time.monotonic() > deadline:
+                break
+            conn.mav.command_long_send(target, 1, 176, 0, 1, 4, 6, 0, 0, 0, 0)
+            msg = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
+            if msg is not None and msg.get_srcSystem() == target and msg.autopilot != 8:
+                if not msg.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+                    return
+        raise AssertionError(f"system {target} did not land and disarm")
+    finally:
+        conn.close()
+
+
+@pytest.mark.slow
+def test_vehicles_landed_meanwhile_take_off_again_on_resume(quickstart_copy, tmp_path):
+    plain, mission, base = per_vehicle_missions(quickstart_copy)
+    mock = _mock(plain, "--count", "2", "--base-port", str(base))
+    try:
+        folder = kill_mid_search(mission, tmp_path / "logs", speedup=10)
+        for port in (base, base + 1):
+            _land_and_wait_disarmed(port)
+        before = len(read_events(folder / "events.jsonl").events)
+        code = main(["fly", "--resume", str(folder), "--no-live"])
+    finally:
+        _stop(mock)
+    assert code == 0
+    after = read_events(folder / "events.jsonl").events[before:]
+    (resumed,) = [e for e in after if e["type"] == "resumed"]
+    assert resumed["airborne"] == [] and resumed["landed"] == ["uav1", "uav2"]
+    assert sorted(e["uav"] for e in after if e["type"] == "takeoff") == ["uav1", "uav2"]
+    report = json.loads((folder / "report.json").read_text())
+    assert report["victims"]["found"] == 2
+    assert [u["state"] for u in report["uavs"]] == ["landed", "landed"]
