@@ -11,7 +11,7 @@ preflight is not counted, so the total is an under-count).
 Promises checked: RSS growth from the end of the warm-up flights to the end under 10 %; the
 task count after every flight the same as after the first; no event and no packet lost.
 
-    python benchmarks/soak.py [--uavs 16] [--sim-minutes 30] [--speedup 20] [--warmup 2]
+    python benchmarks/soak.py [--uavs 16] [--sim-minutes 30] [--speedup 10] [--warmup 2]
 
 Exit 0 when every promise holds.
 """
@@ -57,6 +57,7 @@ class SoakFigures:
     packets_written: int = 0
     packets_read: int = 0
     exit_codes: list[int] = field(default_factory=list)
+    end_reasons: list[str] = field(default_factory=list)
     warmup: int = 2
 
     @property
@@ -85,13 +86,15 @@ class SoakFigures:
             and self.events_lost == 0
             and self.packets_lost == 0
             and set(self.exit_codes) == {0}
+            and set(self.end_reasons) == {"victims"}
         )
 
     def lines(self) -> list[str]:
         mb = [kb / 1024 for kb in self.rss_kb]
         return [
             f"flights: {self.flights}, simulated {self.sim_s / 60:.1f} min, "
-            f"wall {self.wall_s:.0f} s, exit codes {sorted(set(self.exit_codes))}",
+            f"wall {self.wall_s:.0f} s, exit codes {sorted(set(self.exit_codes))}, end reasons "
+            + ", ".join(f"{r} x{self.end_reasons.count(r)}" for r in sorted(set(self.end_reasons))),
             f"RSS after warm-up ({self.warmup} flights): {mb[self.warmup - 1]:.1f} MB, "
             f"end: {mb[-1]:.1f} MB, growth {100 * self.rss_growth:+.1f} % "
             f"(limit {100 * RSS_GROWTH_LIMIT:.0f} %), min {min(mb):.1f} max {max(mb):.1f} MB",
@@ -149,6 +152,7 @@ async def soak(
         end = next((e for e in reversed(events) if e["type"] == "mission_end"), None)
         figures.flights += 1
         figures.exit_codes.append(run.code)
+        figures.end_reasons.append(str(end["reason"]) if end is not None else "none")
         figures.sim_s += float(end["t"]) if end is not None else 0.0
         figures.events_written += run.events_written
         figures.events_read += len(events)
@@ -164,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--uavs", type=int, default=16)
     parser.add_argument("--sim-minutes", type=float, default=30.0)
-    parser.add_argument("--speedup", type=float, default=20.0)
+    parser.add_argument("--speedup", type=float, default=10.0)
     parser.add_argument("--warmup", type=int, default=2, help="flights before the RSS baseline")
     args = parser.parse_args(argv)
     if args.warmup < 1:

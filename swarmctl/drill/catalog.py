@@ -100,9 +100,10 @@ class Drill:
     name: str
     fault: str
     checks: tuple[Check, ...] = ()
-    #: simulated seconds per wall second; link drills fly slower, so a 10 s cut outlasts the
-    #: controller's link-loss threshold (3 vehicle seconds, at least 0.5 wall seconds)
-    speedup: float = 20.0
+    #: simulated seconds per wall second: 10 lets a 10 s cut outlast the controller's link-loss
+    #: threshold (3 vehicle seconds, at least 0.5 wall seconds); faster, on a loaded machine,
+    #: the mock and the controller fall behind the speedup and its timing failsafes trip
+    speedup: float = 10.0
     #: how the fault is played besides the mock's script: "forger", "kill"
     harness: str | None = None
     quick: bool = False
@@ -128,14 +129,12 @@ DRILLS: dict[str, Drill] = {
             "link-loss",
             "UAV 2's link cut for 10 s mid-search",
             (_link_lost_and_back("uav2"), _uavs_landed),
-            speedup=10.0,
             quick=True,
         ),
         Drill(
             "lossy-link",
             "20 % loss each way, 100 ± 50 ms latency, every UAV, all flight",
             (_uavs_landed,),
-            speedup=10.0,
         ),
         Drill("motor-failure", "UAV 3 loses a motor mid-search", (_failed("uav3"),)),
         Drill(
@@ -154,14 +153,12 @@ DRILLS: dict[str, Drill] = {
             "forged-traffic",
             "a local socket forges frames claiming the vehicles' system ids",
             (_uavs_landed,),
-            speedup=10.0,
             harness="forger",
         ),
         Drill(
             "kill-resume",
             "the controller killed (SIGKILL) mid-search, then fly --resume",
             (_resumed_once, _uavs_landed),
-            speedup=10.0,
             harness="kill",
         ),
     )

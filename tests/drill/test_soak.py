@@ -14,8 +14,9 @@ from benchmarks.soak import soak
 
 @pytest.mark.slow
 def test_a_short_soak_leaks_no_task_and_loses_no_record(tmp_path):
-    figures = asyncio.run(soak(16, sim_minutes=0.0, speedup=20.0, warmup=2, logs=tmp_path))
+    figures = asyncio.run(soak(16, sim_minutes=0.0, speedup=10.0, warmup=2, logs=tmp_path))
     assert figures.flights == 3 and set(figures.exit_codes) == {0}
+    assert set(figures.end_reasons) == {"victims"}
     assert figures.tasks_stable, figures.tasks
     assert figures.events_lost == 0 and figures.events_written > 0
     assert figures.packets_lost == 0 and figures.packets_written > 0
