@@ -140,7 +140,7 @@ DRILLS: dict[str, Drill] = {
         Drill(
             "battery-critical",
             "UAV 1's battery critical mid-search",
-            (_battery_critical_landed("uav1"),),
+            (_battery_critical_landed("uav1"), _uavs_landed),
             quick=True,
         ),
         Drill("collapse", "a cross-passage caves in at 60 s, a bore at 150 s", (_uavs_landed,)),
