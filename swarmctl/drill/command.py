@@ -38,9 +38,8 @@ def run(args: argparse.Namespace) -> int:
     if unknown:
         raise UserError(f"drill: no drill {unknown[0]!r}; the drills: {', '.join(DRILLS)}")
     names = list(DRILLS) if args.all else list(dict.fromkeys(args.names))
-    doc = args.doc.read_text(encoding="utf-8") if args.doc is not None else None
-    if doc is not None and (TABLE_START not in doc or TABLE_END not in doc):
-        raise UserError(f"--doc {args.doc}: no {TABLE_START} ... {TABLE_END} markers")
+    if args.doc is not None:
+        _around_table(args.doc)  # a page without the markers fails before anything flies
     results: list[DrillResult] = []
     for name in names:
         result = run_drill(DRILLS[name], args.logs)
@@ -48,9 +47,17 @@ def run(args: argparse.Namespace) -> int:
         if not args.markdown:
             print(f"{name}: {'pass' if result.passed else 'FAIL'} ({result.records})", flush=True)
     print(markdown(results) if args.markdown else "\n" + text(results), end="", flush=True)
-    if doc is not None:
-        head, rest = doc.split(TABLE_START, 1)
-        tail = rest.split(TABLE_END, 1)[1]
+    if args.doc is not None:  # read again: the page may have changed while the drills flew
+        head, tail = _around_table(args.doc)
         table = f"{TABLE_START}\n{markdown(results)}{TABLE_END}"
         args.doc.write_text(head + table + tail, encoding="utf-8")
     return 0 if all(r.passed for r in results) else 1
+
+
+def _around_table(doc: Path) -> tuple[str, str]:
+    """The page's text before and after its drill table."""
+    text = doc.read_text(encoding="utf-8")
+    if TABLE_START not in text or TABLE_END not in text:
+        raise UserError(f"--doc {doc}: no {TABLE_START} ... {TABLE_END} markers")
+    head, rest = text.split(TABLE_START, 1)
+    return head, rest.split(TABLE_END, 1)[1]

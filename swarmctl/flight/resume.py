@@ -229,7 +229,9 @@ class Resume:
         first: dict[str, Observation] = dict(scans)
         for uid in out:
             last = rec.last_scan.get(uid)
-            first[uid] = last if last is not None else Observation(s.uavs[uid].start, _NO_SCAN)
+            if last is None:  # it left before the search began: the record cannot place it
+                raise MissionAborted(f"{uid} left the flight before its first scan was recorded")
+            first[uid] = last
         for uid, obs in first.items():
             engine.positions[uid] = obs.cell
         engine.step = rec.step
@@ -237,10 +239,6 @@ class Resume:
         self.preflight.begin_search(engine, first, scans)
         for uid in out:
             engine.fail(uid, rec.failed.get(uid, f"{rec.states[uid].value} before the resume"))
-
-
-#: a scan that saw nothing (no sector measured), for a UAV the record never saw arrive
-_NO_SCAN = Scan((), 0)
 
 
 def _cell(value: Any) -> Cell:
