@@ -221,7 +221,7 @@ class Resume:
     def _start_engine(self, scans: dict[str, Observation], out: set[str]) -> None:
         """The engine on the rebuilt belief, positions, victims and step; the UAVs that had
         left the search stand at their last recorded cell and leave it again at once."""
-        s, rec = self.state, self.record
+        rec = self.record
         engine = self.preflight.make_engine()
         for obs in rec.scans:
             engine.belief.integrate(obs)
