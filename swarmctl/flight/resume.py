@@ -80,21 +80,15 @@ def read_record(folder: Path) -> CutRecord:
     states: dict[str, UavState] = {}
     failed: dict[str, str] = {}
     step = 0
-    for e in events:
-        kind = e["type"]
-        if kind == ev.Arrived.TYPE:
-            obs = Observation(
-                _cell(e["cell"]), Scan(tuple(int(d) for d in e["scan_cm"]), int(e["max_cm"]))
-            )
-            scans.append(obs)
-            last_scan[str(e["uav"])] = obs
-            step = max(step, int(e["step"]))
-        elif kind == ev.VictimFound.TYPE:
-            found.setdefault(_cell(e["cell"]), (str(e["uav"]), int(e["step"])))
-        elif kind == ev.StateChange.TYPE:
-            states[str(e["uav"])] = UavState(e["to"])
-        elif kind == ev.Failed.TYPE:
-            failed[str(e["uav"])] = str(e["reason"])
+    for n, e in enumerate(events, start=1):
+        try:
+            step = max(step, _take(e, scans, last_scan, found, states, failed))
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise UserError(
+                f"--resume {folder}: event {n} ({e['type']}) lacks what a resume needs "
+                f"({type(exc).__name__}: {exc}); records written before --resume existed "
+                "cannot be resumed"
+            ) from None
     return CutRecord(
         folder,
         Path(start["mission_file"]),
@@ -107,6 +101,33 @@ def read_record(folder: Path) -> CutRecord:
         states,
         failed,
     )
+
+
+def _take(
+    e: dict[str, Any],
+    scans: list[Observation],
+    last_scan: dict[str, Observation],
+    found: dict[Cell, tuple[str, int]],
+    states: dict[str, UavState],
+    failed: dict[str, str],
+) -> int:
+    """Take what a resume needs from one event; returns the joint step it shows (0: none)."""
+    kind = e["type"]
+    step = 0
+    if kind == ev.Arrived.TYPE:
+        obs = Observation(
+            _cell(e["cell"]), Scan(tuple(int(d) for d in e["scan_cm"]), int(e["max_cm"]))
+        )
+        scans.append(obs)
+        last_scan[str(e["uav"])] = obs
+        step = int(e["step"])
+    elif kind == ev.VictimFound.TYPE:
+        found.setdefault(_cell(e["cell"]), (str(e["uav"]), int(e["step"])))
+    elif kind == ev.StateChange.TYPE:
+        states[str(e["uav"])] = UavState(e["to"])
+    elif kind == ev.Failed.TYPE:
+        failed[str(e["uav"])] = str(e["reason"])
+    return step
 
 
 def close_cut_line(path: Path) -> None:

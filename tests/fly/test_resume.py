@@ -12,7 +12,8 @@ from pymavlink import mavutil
 
 from swarmctl.cli import main
 from swarmctl.drill.kill import kill_mid_search
-from swarmctl.records import read_events
+from swarmctl.flight.resume import close_cut_line
+from swarmctl.records import EventLog, read_events
 from tests.fly.test_fly_external import _mock, _stop, per_vehicle_missions
 
 
@@ -96,3 +97,56 @@ def test_vehicles_landed_meanwhile_take_off_again_on_resume(quickstart_copy, tmp
     report = json.loads((folder / "report.json").read_text())
     assert report["victims"]["found"] == 2
     assert [u["state"] for u in report["uavs"]] == ["landed", "landed"]
+
+
+def _record(folder, *events):
+    folder.mkdir(parents=True, exist_ok=True)
+    lines = [json.dumps({"t": 0.0, "wall": 1.0, **e}) for e in events]
+    (folder / "events.jsonl").write_text("\n".join(lines) + "\n")
+    return folder
+
+
+def _start(mission_file):
+    return {"type": "mission_start", "mission_file": str(mission_file), "speedup": 10.0}
+
+
+def _one_error_line(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    return err[0]
+
+
+def test_a_record_that_ended_is_not_resumed(tmp_path, capsys):
+    folder = _record(tmp_path / "r", _start(tmp_path / "m.yaml"), {"type": "mission_end"})
+    assert "the mission ended" in _one_error_line(capsys, ["fly", "--resume", str(folder)])
+
+
+def test_a_folder_without_a_record_is_not_resumed(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    line = _one_error_line(capsys, ["fly", "--resume", str(tmp_path / "empty")])
+    assert "no events.jsonl" in line
+
+
+def test_a_record_without_the_scans_is_one_line(tmp_path, capsys):
+    arrived = {"type": "arrived", "step": 1, "uav": "uav1", "cell": [1, 2]}  # no scan_cm
+    folder = _record(tmp_path / "r", _start(tmp_path / "m.yaml"), arrived)
+    line = _one_error_line(capsys, ["fly", "--resume", str(folder)])
+    assert "event 2 (arrived)" in line and "scan_cm" in line
+
+
+def test_the_embedded_mock_cannot_be_resumed(quickstart_copy, tmp_path, capsys):
+    folder = _record(tmp_path / "r", _start(quickstart_copy()))
+    line = _one_error_line(capsys, ["fly", "--resume", str(folder)])
+    assert "names no vehicles to connect to" in line
+
+
+def test_a_line_cut_by_the_kill_is_ended_before_appending(tmp_path):
+    path = tmp_path / "events.jsonl"
+    path.write_text('{"t": 0, "wall": 1, "type": "mission_start"}\n{"t": 1, "wa')
+    close_cut_line(path)
+    with EventLog(path) as log:
+        log.emit("resumed", 2.0)
+    scan = read_events(path)
+    assert [e["type"] for e in scan.events] == ["mission_start", "resumed"]
+    assert [line for line, _ in scan.skipped] == [2]
