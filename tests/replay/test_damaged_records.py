@@ -119,3 +119,54 @@ def test_a_record_cut_mid_flight_says_it_was_cut_off_and_where(tmp_path, replay_
     assert doc["timeline"][-1]["t"] == pytest.approx(
         max(cut["last_event_t"], cut["last_packet_t"]), abs=1e-3
     )
+
+
+def _with_resume(flight, after: str, end: bool) -> dict:
+    """The synthetic record as ``fly --resume`` leaves it: the killed controller's events up to
+    ``after``, the line the kill cut, then a ``resumed`` event and the rest (``end``: through
+    ``mission_end``; else cut again)."""
+    events = [json.loads(line) for line in flight.events.read_text().splitlines()]
+    cut = next(i for i, e in enumerate(events) if e["type"] == after) + 1
+    before, rest = events[:cut], events[cut:]
+    if not end:
+        rest = [e for e in rest if e["type"] not in ("mission_end", "belief")]
+    resumed = {
+        "t": before[-1]["t"] + 1.0,
+        "wall": before[-1]["wall"] + 0.1,
+        "type": "resumed",
+        "after_t": before[-1]["t"],
+        "after_event": after,
+        "step": 3,
+        "airborne": ["uav1", "uav2"],
+        "landed": [],
+    }
+    text = "".join(json.dumps(e) + "\n" for e in before) + '{"t": 9, "wa\n'
+    text += "".join(json.dumps(e) + "\n" for e in [resumed, *rest])
+    flight.events.write_text(text)
+    return resumed
+
+
+def test_a_resumed_record_is_one_record_that_says_where_it_was_resumed(tmp_path, replay_cli):
+    flight = build_flight(tmp_path / "resumed")
+    resumed = _with_resume(flight, "victim_found", end=True)
+    doc, err = _replay_json(replay_cli, flight.folder)
+    assert doc["records"]["cut_off"] is None
+    (resume,) = doc["records"]["resumes"]
+    assert resume["after_event"] == "victim_found" and resume["step"] == 3
+    assert resume["after_t"] == pytest.approx(resumed["after_t"])
+    note = next(n for n in doc["records"]["notes"] if "resumed" in n)
+    assert note.startswith("controller cut off after victim_found at ") and note in err
+    assert doc["records"]["skipped"]["event_lines"] == 1  # the line the kill cut
+    assert [e["kind"] for e in doc["timeline"]].count("resumed") == 1
+    assert doc["totals"]["end_reason"] is not None
+
+
+def test_a_resumed_record_cut_again_is_cut_off(tmp_path, replay_cli):
+    flight = build_flight(tmp_path / "twice")
+    _with_resume(flight, "victim_found", end=False)
+    flight.report.unlink()
+    doc, _ = _replay_json(replay_cli, flight.folder)
+    assert len(doc["records"]["resumes"]) == 1
+    last = [json.loads(line) for line in flight.events.read_text().splitlines()[-1:]][0]
+    assert doc["records"]["cut_off"]["last_event_type"] == last["type"]
+    assert "cut_off" in [e["kind"] for e in doc["timeline"]]
