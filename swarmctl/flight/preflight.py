@@ -61,9 +61,7 @@ class Preflight:
         )
         for u in s.uavs.values():
             self.attach(u)
-        await self.reactions.ticking(
-            asyncio.gather(*(self.prepare(u, u.start) for u in s.uavs.values()))
-        )
+        await self.reactions.ticking(asyncio.gather(*(self._prepare(u) for u in s.uavs.values())))
         for u in s.uavs.values():
             s.boot0[u.id] = u.vehicle.time_boot_s or 0.0
         observations = await self.steps.fly_to({u.id: u.start for u in s.uavs.values()}, True)
@@ -154,9 +152,10 @@ class Preflight:
                 self.recorder.emit(ev.Retry(u.id, exc.call, str(exc)))
                 await asyncio.sleep(RETRY_WAIT_S / self.state.speedup)
 
-    async def prepare(self, u: Uav, cell: Cell) -> None:
-        """Ready, arm, take off, enter offboard holding ``cell`` (the start cell; where a
-        resumed flight's landed UAV stands): waits on what the autopilot says."""
+    async def _prepare(self, u: Uav, cell: Cell | None = None) -> None:
+        """Ready, arm, take off, enter offboard holding ``cell`` (default the start cell):
+        waits on what the autopilot says."""
+        cell = u.start if cell is None else cell
         v, alt = u.vehicle, self.state.mission.flight.altitude_m
         timing = self.state.timing
         try:
@@ -189,3 +188,8 @@ class Preflight:
         except (CommandError, TimeoutError) as exc:
             raise MissionAborted(f"{u.id} (system {v.sysid}): {exc}") from exc
         self.recorder.emit(ev.TakeOff(u.id, list(cell)))
+
+    # -- what a resumed flight reuses (swarmctl.flight.resume) ----------------------------
+    async def prepare_at(self, u: Uav, cell: Cell) -> None:
+        """The preflight of a UAV found on the ground at ``cell`` when a flight resumes."""
+        await self._prepare(u, cell)

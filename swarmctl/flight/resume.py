@@ -221,7 +221,7 @@ class Resume:
         preflight of a new flight, at the cell where it stands."""
         v = u.vehicle
         if not airborne:
-            await self.preflight.prepare(u, self._here(u))
+            await self.preflight.prepare_at(u, self._here(u))
             return
         cell = self._here(u)
         u.target = cell
