@@ -11,23 +11,6 @@ from swarmctl.drill.run import run_drill
 from swarmctl.drill.table import parse_markdown
 
 QUICK = [name for name, d in DRILLS.items() if d.quick]
-#: needs source binding in swarmctl/fleet (issue 10, item 1), not in this branch yet
-NEEDS_SOURCE_BINDING = "forged-traffic"
-
-
-def _params(names):
-    return [
-        pytest.param(
-            n,
-            marks=pytest.mark.xfail(
-                reason="forged frames are routed until sources are bound (issue 10.1)",
-                strict=False,
-            ),
-        )
-        if n == NEEDS_SOURCE_BINDING
-        else n
-        for n in names
-    ]
 
 
 def test_the_quick_drills_are_two():
@@ -46,7 +29,7 @@ def test_a_quick_drill_passes(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", _params([n for n in DRILLS if n not in QUICK]))
+@pytest.mark.parametrize("name", [n for n in DRILLS if n not in QUICK])
 def test_every_drill_passes(name, tmp_path):
     _assert_passes(name, tmp_path)
 
