@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import contextlib
 import math
 import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from types import TracebackType
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -42,6 +42,7 @@ from sitl_mock.perception import (
     WorldPerception,
     heartbeat,
 )
+from sitl_mock.tasks import OwnedTasks
 from swarmctl.errors import UserError
 from swarmctl.wire.endpoint import Endpoint, parse_endpoint
 from swarmctl.wire.grid import Cell
@@ -139,7 +140,7 @@ class Attachment:
         self._parsers: dict[tuple[int, Peer], Any] = {}
         self._links: list[Transport] = []
         self._forward: Transport | None = None
-        self._hello_task: asyncio.Task[None] | None = None
+        self._tasks = OwnedTasks()  # the hello loop, cancelled on close
 
     async def __aenter__(self) -> Attachment:
         try:
@@ -153,20 +154,31 @@ class Attachment:
         except BaseException:
             await self.close()
             raise
-        self._hello_task = asyncio.create_task(self._hello())
+        await self._tasks.open()
+        self._tasks.start(self._hello(), name="attach hello")
         return self
 
-    async def __aexit__(self, *exc: object) -> None:
-        await self.close()
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self.close(exc_type, exc, tb)
 
-    async def close(self) -> None:
-        if self._hello_task is not None:
-            self._hello_task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._hello_task
-        for link in [*self._links, self._forward]:
-            if link is not None:
-                await link.close()
+    async def close(
+        self,
+        exc_type: type[BaseException] | None = None,
+        exc: BaseException | None = None,
+        tb: TracebackType | None = None,
+    ) -> None:
+        """Stop the hello loop (``MockCrashed`` if it had crashed) and close the links."""
+        try:
+            await self._tasks.close(exc_type, exc, tb)
+        finally:
+            for link in [*self._links, self._forward]:
+                if link is not None:
+                    await link.close()
 
     async def _hello(self) -> None:
         """Heartbeats for vehicles not found yet, so udpout/tcp peers learn about us."""

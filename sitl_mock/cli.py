@@ -15,6 +15,7 @@ import signal
 import sys
 
 from sitl_mock.config import AUTOPILOTS, EKF_COLD_START_S, MockConfig
+from sitl_mock.tasks import MockCrashed
 from swarmctl.errors import UserError
 
 #: subcommand -> (module with add_arguments/run, one-line help); imported only when used
@@ -181,6 +182,9 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"sitl-mock: error: {exc}", file=sys.stderr)
         return 2
+    except MockCrashed as exc:  # logged with its traceback (logging, and the mock's log)
+        print(f"sitl-mock: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         return 0
     return 0

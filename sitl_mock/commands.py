@@ -1,16 +1,20 @@
-"""What a mock vehicle does with each incoming message: the signing check, the target filter,
-message handlers and the COMMAND_LONG/COMMAND_INT commands, each answered with a COMMAND_ACK.
+"""What a mock vehicle does with each incoming message: the signing check, the target filter
+and routing (``Inbox``), message handlers and the COMMAND_LONG/COMMAND_INT commands, each
+answered with a COMMAND_ACK.
 
-Handlers change the ``Vehicle`` state; mode switches go through ``Vehicle._enter`` and the
-mission protocol through ``MissionProtocol``.
+Handlers change the vehicle through its public methods (``Vehicle.request_mode``,
+``Vehicle.arm``, ...) and its state records (``guide``, ``setpoint``); the mission protocol goes
+to ``MissionProtocol``. A field a handler cannot use (non-finite, out of its C type's range)
+refuses the command: COMMAND_ACK FAILED, never an exception out of the handler.
 """
 
 from __future__ import annotations
 
 import math
 import struct
+from collections import Counter
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
@@ -19,6 +23,7 @@ from sitl_mock.flavours import OFFBOARD
 from sitl_mock.kinematics import hold_at
 from sitl_mock.motion import IN_AIR_M
 from sitl_mock.setpoints import from_local_ned
+from swarmctl.wire.signing import SigningGuard
 
 if TYPE_CHECKING:
     from sitl_mock.vehicle import Vehicle
@@ -32,143 +37,201 @@ AUTOPILOT_COMPONENT = 1
 _REFUSAL_NOTE_S = 0.5
 _FORCE_MAGIC = 21196
 _ACK_SENT = -1  # a command handler that acknowledged on its own
+#: what a field outside its C type (a MESSAGE_INTERVAL id over 16 bits, ...) raises on packing
+_MALFORMED = (ValueError, OverflowError, TypeError, struct.error)
+
+Src = tuple[int, int]
+CommandLike = M.MAVLink_command_long_message | M.MAVLink_command_int_message
 
 
-def receive(v: Vehicle, frame: bytes, msg: Any, channel: int = 0) -> None:
-    """Check, decode, route and dispatch one frame that arrived on link ``channel``."""
-    if v._guard is not None:
-        reason = v._guard.check(frame)
-        if reason is not None:
-            _refuse(v, reason, frame)
+class Inbox:
+    """Everything a vehicle receives passes here: the signing guard, decoding, routing to its
+    other links, the target filter, then the handler of the message type."""
+
+    def __init__(self, vehicle: Vehicle, signing_key: bytes | None) -> None:
+        self._v = vehicle
+        self._guard = SigningGuard(signing_key) if signing_key is not None else None
+        self._parser = M.MAVLink(None)
+        self._routes: dict[int, set[int]] = {}  # system id -> links it was seen on
+        self._last_refusal_note = -math.inf
+        #: incoming frames refused by the signing guard, by reason
+        self.refusals: Counter[str] = Counter()
+
+    def forget_routes(self) -> None:
+        """A reboot: the routing table starts empty, as in the autopilot's RAM."""
+        self._routes.clear()
+
+    def receive(self, frame: bytes, msg: M.MAVLink_message | None, channel: int = 0) -> None:
+        """Check, decode, route and dispatch one frame that arrived on link ``channel``."""
+        v = self._v
+        if self._guard is not None:
+            reason = self._guard.check(frame)
+            if reason is not None:
+                self._refuse(reason, frame)
+                return
+        if v.rebooting:
             return
-    if v.rebooting:
-        return
-    if msg is None:
-        try:
-            msg = v._parser.decode(bytearray(frame))
-        except M.MAVError:
+        if msg is None:
+            try:
+                msg = self._parser.decode(bytearray(frame))
+            except M.MAVError:
+                return
+        tsys = getattr(msg, "target_system", None)
+        tcomp = getattr(msg, "target_component", None)
+        if v.link.channels > 1:
+            self._forward(frame, msg, channel, tsys, tcomp)
+        if tsys is not None and tsys not in (0, v.sysid):
             return
-    tsys = getattr(msg, "target_system", None)
-    tcomp = getattr(msg, "target_component", None)
-    if v.link.channels > 1:
-        _forward(v, frame, msg, channel, tsys, tcomp)
-    if tsys is not None and tsys not in (0, v.sysid):
-        return
-    if tcomp is not None and tcomp not in (0, AUTOPILOT_COMPONENT):
-        return
-    handler = HANDLERS.get(msg.get_type())
-    if handler is not None:
-        v.handled += 1
-        v._reply_channel = channel
+        if tcomp is not None and tcomp not in (0, AUTOPILOT_COMPONENT):
+            return
+        v.reply_channel = channel
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
         try:
-            handler(v, msg, (msg.get_srcSystem(), msg.get_srcComponent()), v.env.clock())
-        except (ValueError, OverflowError, TypeError, struct.error) as exc:  # a malformed field
-            v._log("bad_message", type=msg.get_type(), error=str(exc))
+            handled = dispatch(v, msg, src, v.env.clock())
+        except _MALFORMED as exc:  # a field no handler check foresaw: logged, not raised
+            v.log_event("bad_message", type=msg.get_type(), error=str(exc))
+            handled = True
+        if handled:
+            v.handled += 1
+
+    def _forward(
+        self,
+        frame: bytes,
+        msg: M.MAVLink_message,
+        channel: int,
+        tsys: int | None,
+        tcomp: int | None,
+    ) -> None:
+        """Pass a frame on to the vehicle's other links, as both autopilots route MAVLink
+        (ArduPilot ``libraries/GCS_MAVLink/MAVLink_routing.cpp`` ``check_and_forward``; PX4
+        ``Mavlink::forward_message`` on links started with ``-f``, as PX4 SITL starts them):
+        broadcasts to every other link, a targeted message only to links its target system
+        was seen on, and nothing that is for this autopilot alone."""
+        v = self._v
+        self._routes.setdefault(msg.get_srcSystem(), set()).add(channel)
+        if tsys == v.sysid and tcomp == AUTOPILOT_COMPONENT:
+            return
+        if not tsys:
+            targets = set(range(v.link.channels))
+        else:
+            targets = self._routes.get(tsys, set())
+        for ch in targets:
+            if ch != channel:
+                v.link.send(frame, ch)
+
+    def _refuse(self, reason: str, frame: bytes) -> None:
+        v = self._v
+        self.refusals[reason] += 1
+        v.log_event("signing_refused", reason=reason, count=self.refusals[reason], bytes=len(frame))
+        now = v.env.clock()
+        if now - self._last_refusal_note >= _REFUSAL_NOTE_S:
+            self._last_refusal_note = now
+            total = sum(self.refusals.values())
+            v.statustext(M.MAV_SEVERITY_WARNING, f"signing: refused {reason} (total {total})")
 
 
-def _forward(
-    v: Vehicle, frame: bytes, msg: Any, channel: int, tsys: int | None, tcomp: int | None
-) -> None:
-    """Pass a frame on to the vehicle's other links, as both autopilots route MAVLink
-    (ArduPilot ``libraries/GCS_MAVLink/MAVLink_routing.cpp`` ``check_and_forward``; PX4
-    ``Mavlink::forward_message`` on links started with ``-f``, as PX4 SITL starts them):
-    broadcasts to every other link, a targeted message only to links its target system was
-    seen on, and nothing that is for this autopilot alone."""
-    v._routes.setdefault(msg.get_srcSystem(), set()).add(channel)
-    if tsys == v.sysid and tcomp == AUTOPILOT_COMPONENT:
-        return
-    if not tsys:
-        targets = set(range(v.link.channels))
-    else:
-        targets = v._routes.get(tsys, set())
-    for ch in targets:
-        if ch != channel:
-            v.link.send(frame, ch)
+def dispatch(v: Vehicle, msg: M.MAVLink_message, src: Src, t_s: float) -> bool:
+    """Run the handler of ``msg``'s type; False when the vehicle has none (ignored)."""
+    match msg:
+        case M.MAVLink_ping_message():
+            _on_ping(v, msg, src)
+        case M.MAVLink_set_position_target_local_ned_message():
+            _on_setpoint(v, msg, t_s)
+        case M.MAVLink_set_mode_message():
+            _ack(v, M.MAVLINK_MSG_ID_SET_MODE, v.request_mode(msg.custom_mode, t_s), src)
+        case M.MAVLink_command_long_message() | M.MAVLink_command_int_message():
+            _on_command(v, msg, src, t_s)
+        case M.MAVLink_param_request_list_message():
+            for i in range(len(v.params)):
+                _param_value(v, v.params.name_at(i), v.reply_channel)
+        case M.MAVLink_param_request_read_message():
+            _on_param_read(v, msg)
+        case M.MAVLink_param_set_message():
+            _on_param_set(v, msg)
+        case M.MAVLink_request_data_stream_message():
+            v.streams[v.reply_channel].request_data_stream(
+                msg.req_stream_id, msg.req_message_rate, msg.start_stop, t_s
+            )
+        case M.MAVLink_mission_set_current_message():
+            mission_exec.set_current(v, msg.seq)
+        case (
+            M.MAVLink_mission_count_message()
+            | M.MAVLink_mission_item_int_message()
+            | M.MAVLink_mission_item_message()
+            | M.MAVLink_mission_request_list_message()
+            | M.MAVLink_mission_request_int_message()
+            | M.MAVLink_mission_request_message()
+            | M.MAVLink_mission_clear_all_message()
+        ):
+            v.mission.handle(msg, src, t_s)
+        case _:
+            return False
+    return True
 
 
-def _refuse(v: Vehicle, reason: str, frame: bytes) -> None:
-    v.refusals[reason] += 1
-    v._log("signing_refused", reason=reason, count=v.refusals[reason], bytes=len(frame))
-    now = v.env.clock()
-    if now - v._last_refusal_note >= _REFUSAL_NOTE_S:
-        v._last_refusal_note = now
-        total = sum(v.refusals.values())
-        v.statustext(M.MAV_SEVERITY_WARNING, f"signing: refused {reason} (total {total})")
-
-
-def _ack(v: Vehicle, command: int, result: int, src: tuple[int, int]) -> None:
+def _ack(v: Vehicle, command: int, result: int, src: Src) -> None:
     v.reply(M.MAVLink_command_ack_message(command, result, 0, 0, src[0], src[1]))
 
 
-def _on_ping(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+def _on_ping(v: Vehicle, msg: M.MAVLink_ping_message, src: Src) -> None:
     if msg.target_system == 0:
         v.reply(M.MAVLink_ping_message(msg.time_usec, msg.seq, src[0], src[1]))
 
 
-def _on_request_data_stream(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
-    v.streams[v._reply_channel].request_data_stream(
-        msg.req_stream_id, msg.req_message_rate, msg.start_stop, t_s
-    )
-
-
-def _on_setpoint(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+def _on_setpoint(
+    v: Vehicle, msg: M.MAVLink_set_position_target_local_ned_message, t_s: float
+) -> None:
     target = from_local_ned(msg, (v.n, v.e, v.d), v.yaw_rad)
     if target is None:
         return
-    v._sp = target
-    v._sp_t = t_s
-    v._velocity_zeroed = False
+    v.setpoint.take(target, t_s)
     if v.mode.behaviour == OFFBOARD and not v.out:
-        v._taking_off = False
-        v._target = target
+        v.guide.taking_off = False
+        v.guide.target = target
 
 
-def _on_set_mode(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
-    _ack(v, M.MAVLINK_MSG_ID_SET_MODE, v._mode_request(msg.custom_mode, t_s), src)
-
-
-def _on_command(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+def _on_command(v: Vehicle, msg: CommandLike, src: Src, t_s: float) -> None:
+    """Every COMMAND_LONG/COMMAND_INT gets one COMMAND_ACK: UNSUPPORTED without a handler,
+    FAILED when a field cannot be used (both autopilots answer FAILED for a command they
+    cannot carry out: ArduPilot ``GCS_MAVLINK::handle_command_long_packet`` results, PX4
+    ``VEHICLE_CMD_RESULT_FAILED``)."""
     p = [msg.param1, msg.param2, msg.param3, msg.param4]
-    if msg.get_type() == "COMMAND_INT":
-        p += [msg.x, msg.y, msg.z]
+    if isinstance(msg, M.MAVLink_command_int_message):
+        p += [float(msg.x), float(msg.y), msg.z]
     else:
         p += [msg.param5, msg.param6, msg.param7]
     handler = COMMANDS.get(msg.command)
-    result = UNSUPPORTED if handler is None else handler(v, p, src, t_s)
+    if handler is None:
+        result = UNSUPPORTED
+    else:
+        try:
+            result = handler(v, p, src, t_s)
+        except _MALFORMED as exc:
+            v.log_event("bad_command", command=msg.command, error=str(exc))
+            result = FAILED
     if result != _ACK_SENT:
         _ack(v, msg.command, result, src)
 
 
-def _on_mission(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
-    v.mission.handle(msg, src, t_s)
-
-
-def _on_mission_set_current(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
-    mission_exec.set_current(v, msg.seq)
-
-
-def _on_param_list(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
-    for i in range(len(v.params)):
-        _param_value(v, v.params.name_at(i), v._reply_channel)
-
-
-def _on_param_read(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+def _on_param_read(v: Vehicle, msg: M.MAVLink_param_request_read_message) -> None:
     name = v.params.name_at(msg.param_index) if msg.param_index >= 0 else _pid(msg)
     if name is not None and name in v.params:
-        _param_value(v, name, v._reply_channel)
+        _param_value(v, name, v.reply_channel)
 
 
-def _on_param_set(v: Vehicle, msg: Any, src: tuple[int, int], t_s: float) -> None:
+def _on_param_set(v: Vehicle, msg: M.MAVLink_param_set_message) -> None:
+    """Store a known parameter with a finite value and echo it on every link (both
+    autopilots); unknown names and NaN/infinite values get no PARAM_VALUE (ArduPilot
+    ``GCS_MAVLINK::handle_param_set`` ignores an unknown name and a NaN/inf value)."""
     name = _pid(msg)
     if name not in v.params:
-        v._log("param_unknown", name=name)
+        v.log_event("param_unknown", name=name)
         return
     value = v.params.from_wire(name, msg.param_value, msg.param_type)
     if not math.isfinite(value):
-        v._log("param_refused", name=name, value=str(value))
+        v.log_event("param_refused", name=name, value=str(value))
         return
-    v.params.set(name, value)
-    v._refresh_limits()
+    v.set_param(name, value)
     _param_value(v, name, None)  # a changed value goes to every link (both autopilots)
 
 
@@ -182,78 +245,73 @@ def _param_value(v: Vehicle, name: str, channel: int | None) -> None:
     )
 
 
-def _cmd_arm(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_arm(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     force = _int(p[1]) == _FORCE_MAGIC
     if p[0] >= 0.5:
         if v.armed:
             return ACCEPTED
         if not v.prearm_ok() and not (force and not v.out):
-            v._note("Arming denied: prearm checks")
+            v.note("Arming denied: prearm checks")
             return v.flavour.arm_denied
-        v.armed = True
-        v._flown = False
-        v._ground_s = 0.0
-        v._enter(v.mode)
-        v.statustext(M.MAV_SEVERITY_INFO, "Armed")
-        v._log("armed")
+        v.arm()
         return ACCEPTED
     if not v.armed:
         return ACCEPTED
     if v.in_air and not force:
         return v.flavour.arm_denied
-    v._disarm("command")
+    v.disarm("command")
     return ACCEPTED
 
 
-def _cmd_takeoff(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_takeoff(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     f = v.flavour
     if v.out or not v.armed or v.in_air:
         return f.arm_denied if f.takeoff_mode else FAILED
     if f.takeoff_needs_mode is not None and v.mode.name != f.takeoff_needs_mode:
         return FAILED
     if f.needs_ekf_alignment and not v.ekf_position_ok():
-        v._note("takeoff refused: EKF has no position")
+        v.note("takeoff refused: EKF has no position")
         return FAILED
     alt = p[6]
     if not math.isfinite(alt) or (not f.takeoff_param7_amsl and alt <= 0):
-        alt = v._role("takeoff_alt")  # PX4: MIS_TAKEOFF_ALT; ArduPilot: PILOT_TKOFF_ALT
+        alt = v.role("takeoff_alt")  # PX4: MIS_TAKEOFF_ALT; ArduPilot: PILOT_TKOFF_ALT
     elif f.takeoff_param7_amsl:
         alt -= v.home_alt_m  # PX4 takes param7 as AMSL
     if f.takeoff_mode is not None:
-        v._enter(f.mode(f.takeoff_mode))
+        v.enter_mode(f.mode(f.takeoff_mode))
         if alt <= IN_AIR_M:
             # measured on PX4 SITL: an AMSL altitude below home is accepted, the vehicle
             # switches to TAKEOFF and stays on the ground (issue 12)
-            v._taking_off = False
-            v._target = hold_at(v.n, v.e, 0.0)
+            v.guide.taking_off = False
+            v.guide.target = hold_at(v.n, v.e, 0.0)
             return ACCEPTED
     elif alt <= IN_AIR_M:
         return DENIED
-    v._begin_takeoff(alt)
+    v.begin_takeoff(alt)
     return ACCEPTED
 
 
-def _cmd_set_mode(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_set_mode(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     if not _int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return UNSUPPORTED
     main = _int(p[1])
     custom = (main << 16) | (_int(p[2]) << 24) if v.flavour.sub_mode_param else main
-    return v._mode_request(custom, t_s)
+    return v.request_mode(custom, t_s)
 
 
 def _cmd_named_mode(v: Vehicle, name: str, t_s: float) -> int:
-    return v._mode_request(v.flavour.mode(name).custom_mode, t_s)
+    return v.request_mode(v.flavour.mode(name).custom_mode, t_s)
 
 
-def _cmd_land(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_land(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     return _cmd_named_mode(v, v.flavour.land_mode, t_s)
 
 
-def _cmd_rtl(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_rtl(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     return _cmd_named_mode(v, v.flavour.rtl_mode, t_s)
 
 
-def _cmd_mission_start(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_mission_start(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     if not v.mission.items or v.out:
         return DENIED
     first = _int(p[0])
@@ -262,26 +320,25 @@ def _cmd_mission_start(v: Vehicle, p: list[float], src: tuple[int, int], t_s: fl
     elif v.mission_state == M.MISSION_STATE_COMPLETE:
         v.mission_seq = 0
     v.mission_state = M.MISSION_STATE_NOT_STARTED
-    mode = v.flavour.mode(v.flavour.mission_mode)
-    v._enter(mode)
+    v.enter_mode(v.flavour.mode(v.flavour.mission_mode))
     return ACCEPTED
 
 
-def _cmd_message_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    table = v.streams[v._reply_channel]
+def _cmd_message_interval(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
+    table = v.streams[v.reply_channel]
     result, text = table.set_message_interval(p[0], p[1], p[2], t_s)
     if text:  # GCS_SEND_TEXT: to every link
         v.statustext(M.MAV_SEVERITY_INFO, text)
     return result
 
 
-def _cmd_get_interval(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
-    result, msg_id, interval_us = v.streams[v._reply_channel].get_message_interval(p[0])
+def _cmd_get_interval(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
+    result, msg_id, interval_us = v.streams[v.reply_channel].get_message_interval(p[0])
     v.reply(M.MAVLink_message_interval_message(msg_id, interval_us))
     return result
 
 
-def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_request_message(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     """MAV_CMD_REQUEST_MESSAGE: one message on this link. PX4 sends it before the ACK and
     DENIES an id it has no stream for (``handle_request_message_command``); ArduPilot queues it
     after the ACK and FAILS an id without an ``ap_message`` (``handle_command_request_message``,
@@ -297,7 +354,7 @@ def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: 
     if not policy.known(msg_id) and msg_id != M.MAVLINK_MSG_ID_HEARTBEAT:
         return refused
     if deferred:
-        v._requested.append((v._reply_channel, msg_id))
+        v.request_once(v.reply_channel, msg_id)
         return ACCEPTED
     msg = v.telemetry.build(msg_id)
     if msg is None:
@@ -306,7 +363,7 @@ def _cmd_request_message(v: Vehicle, p: list[float], src: tuple[int, int], t_s: 
     return ACCEPTED
 
 
-def _cmd_reboot(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_reboot(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     """MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, param1 = 1 (reboot the autopilot; other actions are
     not modelled: UNSUPPORTED). Refused while armed: ArduPilot FAILED unless forced with
     param6 (y) = 20190226 (``GCS_MAVLINK::handle_preflight_reboot``); PX4 DENIED. The ACK goes
@@ -321,22 +378,22 @@ def _cmd_reboot(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) ->
     return _ACK_SENT
 
 
-def _cmd_capabilities(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_capabilities(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     v.reply(v.telemetry.autopilot_version())
     return ACCEPTED
 
 
-def _cmd_change_speed(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_change_speed(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     if not math.isfinite(p[1]):
         return DENIED
     if p[1] > 0:
         v.speed_override_mps = p[1]
-        if v._target is not None:
-            v._target.speed_xy_mps = p[1]
+        if v.guide.target is not None:
+            v.guide.target.speed_xy_mps = p[1]
     return ACCEPTED
 
 
-def _cmd_set_current(v: Vehicle, p: list[float], src: tuple[int, int], t_s: float) -> int:
+def _cmd_set_current(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
     return ACCEPTED if mission_exec.set_current(v, _int(p[0])) else DENIED
 
 
@@ -345,38 +402,15 @@ def _int(x: float) -> int:
     return int(x) if math.isfinite(x) else 0
 
 
-def _pid(msg: Any) -> str:
-    pid = msg.param_id
+def _pid(msg: M.MAVLink_param_set_message | M.MAVLink_param_request_read_message) -> str:
+    pid: str | bytes = msg.param_id
     if isinstance(pid, bytes):
         pid = pid.decode("ascii", "replace")
     return pid.rstrip("\x00")
 
 
-HANDLERS: dict[str, Callable[[Vehicle, Any, tuple[int, int], float], None]] = {
-    "PING": _on_ping,
-    "SET_POSITION_TARGET_LOCAL_NED": _on_setpoint,
-    "SET_MODE": _on_set_mode,
-    "COMMAND_LONG": _on_command,
-    "COMMAND_INT": _on_command,
-    "PARAM_REQUEST_LIST": _on_param_list,
-    "PARAM_REQUEST_READ": _on_param_read,
-    "PARAM_SET": _on_param_set,
-    "REQUEST_DATA_STREAM": _on_request_data_stream,
-    "MISSION_SET_CURRENT": _on_mission_set_current,
-    **{
-        k: _on_mission
-        for k in (
-            "MISSION_COUNT",
-            "MISSION_ITEM_INT",
-            "MISSION_ITEM",
-            "MISSION_REQUEST_LIST",
-            "MISSION_REQUEST_INT",
-            "MISSION_REQUEST",
-            "MISSION_CLEAR_ALL",
-        )
-    },
-}
-COMMANDS: dict[int, Callable[[Vehicle, list[float], tuple[int, int], float], int]] = {
+Command = Callable[["Vehicle", list[float], Src, float], int]
+COMMANDS: dict[int, Command] = {
     M.MAV_CMD_COMPONENT_ARM_DISARM: _cmd_arm,
     M.MAV_CMD_NAV_TAKEOFF: _cmd_takeoff,
     M.MAV_CMD_DO_SET_MODE: _cmd_set_mode,

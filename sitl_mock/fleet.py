@@ -1,29 +1,43 @@
 """``MockFleet``: N mock vehicles, their sockets and one physics tick on the running loop.
 
-Simulated time is wall time x ``speedup`` from ``start()``. Each tick (``tick_hz`` per wall
-second) steps every vehicle, sends the telemetry due, then runs ``on_tick`` callbacks
-(perception, faults) with the same simulated time.
+Simulated time advances with each tick by the wall time since the last one x ``speedup``, but
+by at most ``MAX_LATE_TICKS`` tick periods: when the loop stalls (a loaded machine), the
+vehicles' clock stops with it, as a SITL autopilot's clock stops with its process (ArduPilot
+SITL advances time by fixed physics steps, ``SITL::Aircraft::sync_frame_time``; PX4 in lockstep
+by the simulator's steps), instead of jumping past every timeout at once. Each tick
+(``tick_hz`` per wall second) steps every vehicle, sends the telemetry due, then runs
+``on_tick`` callbacks (perception, faults) with the same simulated time.
+
+The tick runs as a task of the fleet's ``OwnedTasks``: a crash in it is logged and ends the
+``async with MockFleet(...)`` block with ``MockCrashed``.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import json
 import time
 from collections.abc import Callable
 from pathlib import Path
+from types import TracebackType
 from typing import IO, Any
+
+from pymavlink.dialects.v20 import ardupilotmega as M
 
 from sitl_mock import geo
 from sitl_mock.config import MockConfig
 from sitl_mock.flavours import FLAVOURS
 from sitl_mock.link import UdpPort
 from sitl_mock.ports import free_udp_ports
+from sitl_mock.tasks import MockCrashed, OwnedTasks
 from sitl_mock.vehicle import Vehicle, VehicleEnv
 from swarmctl.errors import UserError
 
 DEFAULT_BATTERY_CAPACITY_S = 1800.0
+#: a tick later than this many periods advances simulated time by only this many (a stall)
+MAX_LATE_TICKS = 2.0
+
+__all__ = ["MockCrashed", "MockFleet", "parse_network"]
 
 
 def parse_network(spec: str, flag: str = "--network") -> tuple[str, int]:
@@ -63,10 +77,12 @@ class MockFleet:
         self.perception: Any = None
         self.ticks = 0
         self.sent = 0
-        self._t0: float | None = None
+        self._t_at_tick = 0.0  # simulated time of the last tick
+        self._wall_at_tick: float | None = None  # its wall time (None: not started)
+        self._max_step_s = MAX_LATE_TICKS * self.speedup / config.tick_hz
         self._ports: list[UdpPort] = []  # every socket, for closing
         self._links: list[list[UdpPort]] = []  # per vehicle, per link (channel)
-        self._task: asyncio.Task[None] | None = None
+        self._tasks = OwnedTasks(on_crash=self._on_crash)
         self._log_file: IO[str] | None = None
         self._network = parse_network(config.network) if config.network else None
         self._link_count = 1 if config.gcs_base_port is None else 2
@@ -130,10 +146,26 @@ class MockFleet:
 
     # -- time and log ----------------------------------------------------------------------
     def clock(self) -> float:
-        """Simulated seconds since start (0 before)."""
-        if self._t0 is None:
+        """Simulated seconds since start (0 before); see the module doc for stalls."""
+        return self._sim_time(time.monotonic())
+
+    def _sim_time(self, wall: float) -> float:
+        if self._wall_at_tick is None:
             return 0.0
-        return (time.monotonic() - self._t0) * self.speedup
+        ahead = (wall - self._wall_at_tick) * self.speedup
+        return self._t_at_tick + min(max(ahead, 0.0), self._max_step_s)
+
+    def _tick_time(self) -> float:
+        """The simulated time of a new tick, which later readings of ``clock`` start from."""
+        wall = time.monotonic()
+        self._t_at_tick = self._sim_time(wall)
+        self._wall_at_tick = wall
+        return self._t_at_tick
+
+    @property
+    def running(self) -> bool:
+        """True while the tick runs (between start and stop, and it has not crashed)."""
+        return self._tasks.running
 
     def log(self, event: str, **fields: Any) -> None:
         """One JSON line in the mock's own log (``MockConfig.log_path``), flushed."""
@@ -162,7 +194,7 @@ class MockFleet:
         except OSError as exc:
             self.close()
             raise UserError(f"cannot open UDP sockets: {exc.strerror or exc}") from None
-        self._t0 = time.monotonic()
+        self._wall_at_tick = time.monotonic()
         if self.mission is not None:
             from sitl_mock import perception
 
@@ -180,7 +212,8 @@ class MockFleet:
             link_modes=[name for name, _ in self.flavour.streams.link_modes[: self._link_count]],
             speedup=self.speedup,
         )
-        self._task = asyncio.create_task(self._run(), name="sitl_mock tick")
+        await self._tasks.open()
+        self._tasks.start(self._run(), name="sitl_mock tick")
 
     async def _open_ports(self) -> None:
         host = self.config.host
@@ -212,7 +245,7 @@ class MockFleet:
             links.append(port)
         self.gcs_endpoints = [f"udpout:{host}:{p}" for p in listen]
 
-    def _route_network(self, frame: bytes, msg: Any) -> None:
+    def _route_network(self, frame: bytes, msg: M.MAVLink_message | None) -> None:
         tsys = getattr(msg, "target_system", 0) if msg is not None else 0
         if tsys == 0:
             for v in self.vehicles:
@@ -229,7 +262,7 @@ class MockFleet:
         deadline = loop.time()
         world = self.world
         while True:
-            t = self.clock()
+            t = self._tick_time()
             dt = t - last
             last = t
             blocked = world.blocked_at(t) if world is not None else None
@@ -247,14 +280,23 @@ class MockFleet:
             await asyncio.sleep(max(0.0, delay))
 
     async def stop(self) -> None:
-        """Stop the tick and close the sockets and the log."""
-        if self._task is not None:
-            self._task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._task
-            self._task = None
-        self.log("stop", ticks=self.ticks, sent=self.sent, handled=self.handled)
-        self.close()
+        """Stop the tick and close the sockets and the log; ``MockCrashed`` if it had crashed."""
+        await self._shutdown(None, None, None)
+
+    async def _shutdown(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        try:
+            await self._tasks.close(exc_type, exc, tb)
+        finally:
+            self.log("stop", ticks=self.ticks, sent=self.sent, handled=self.handled)
+            self.close()
+
+    def _on_crash(self, task: str, exc: BaseException) -> None:
+        self.log("crash", task=task, error=repr(exc))
 
     def close(self) -> None:
         for p in self._ports:
@@ -269,5 +311,10 @@ class MockFleet:
         await self.start()
         return self
 
-    async def __aexit__(self, *exc: object) -> None:
-        await self.stop()
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self._shutdown(exc_type, exc, tb)

@@ -8,14 +8,38 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_mock.signing import split_frames
-from swarmctl.wire.signing import signing_timestamp
+from swarmctl.wire.signing import SigningConfig, configure, signing_timestamp
 
 Address = tuple[str, int]
+Receiver = Callable[[bytes, "mavlink.MAVLink_message | None", int], None]
+_V1, _V2 = 0xFE, 0xFD
+_SIGNED = 0x01
+_SIG_LEN = 13
+
+
+def split_frames(data: bytes) -> list[bytes]:
+    """Cut a datagram into whole MAVLink 1/2 frames, skipping bytes that start no frame (the
+    signing guard then sees each frame's own bytes)."""
+    out: list[bytes] = []
+    i, n = 0, len(data)
+    while i < n:
+        magic = data[i]
+        if magic == _V2 and i + 10 <= n:
+            end = i + 12 + data[i + 1] + (_SIG_LEN if data[i + 2] & _SIGNED else 0)
+        elif magic == _V1 and i + 6 <= n:
+            end = i + 8 + data[i + 1]
+        else:
+            i += 1
+            continue
+        if end > n:
+            break
+        out.append(data[i:end])
+        i = end
+    return out
 
 
 class Shaper(Protocol):
@@ -33,9 +57,7 @@ class Packer:
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self._signed = key is not None
         if key is not None:
-            self.mav.signing.secret_key = key
-            self.mav.signing.sign_outgoing = True
-            self.mav.signing.timestamp = signing_timestamp()
+            configure(self.mav, SigningConfig(key))
 
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
         mav = self.mav
@@ -55,7 +77,7 @@ class VehicleLink:
         self._send_raw = send_raw
         self._clock = clock
         self.channels = 1
-        self.receiver: Callable[[bytes, Any, int], None] | None = None
+        self.receiver: Receiver | None = None
         self.sent_packets = 0
         self.received_packets = 0
 
@@ -77,7 +99,7 @@ class VehicleLink:
             else:
                 loop.call_later(delay, self._send_raw, channel, d)
 
-    def deliver(self, frame: bytes, msg: Any, channel: int = 0) -> None:
+    def deliver(self, frame: bytes, msg: mavlink.MAVLink_message | None, channel: int = 0) -> None:
         """A frame arrived on ``channel`` (``msg`` is its decoding, or None if undecodable)."""
         self.received_packets += 1
         if self.receiver is None:
@@ -112,7 +134,11 @@ class UdpPort:
     """One UDP socket that talks to ``remote`` (None: nobody until a peer talks) and then
     answers whoever talks to it (like PX4's udp link), routing decoded frames with ``route``."""
 
-    def __init__(self, remote: Address | None, route: Callable[[bytes, Any], None]) -> None:
+    def __init__(
+        self,
+        remote: Address | None,
+        route: Callable[[bytes, mavlink.MAVLink_message | None], None],
+    ) -> None:
         self.remote = remote
         self._route = route
         self._proto: _Datagrams | None = None

@@ -8,13 +8,14 @@ skipped with a STATUSTEXT. MISSION_ITEM_REACHED goes out as each item completes.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from sitl_mock import geo
 from sitl_mock.flavours import MISSION
 from sitl_mock.kinematics import hold_at
+from sitl_mock.missions import Item
 from sitl_mock.motion import ARRIVE_ALT_M
 
 if TYPE_CHECKING:
@@ -37,7 +38,7 @@ def set_current(v: Vehicle, seq: int) -> bool:
     if not 0 <= seq < len(v.mission.items):
         return False
     v.mission_seq = seq
-    v._wp_hold_until = None
+    v.guide.wp_hold_until = None
     if v.mode.behaviour == MISSION:
         mission_target(v)
     return True
@@ -46,12 +47,12 @@ def set_current(v: Vehicle, seq: int) -> bool:
 def on_new_mission(v: Vehicle) -> None:
     """A new plan was uploaded or cleared: stop flying the old one, start from item 0."""
     if v.mode.behaviour == MISSION:
-        v._enter(v.flavour.mode(v.flavour.hold_mode))
+        v.enter_mode(v.flavour.mode(v.flavour.hold_mode))
     v.mission_seq = 0
     v.mission_state = M.MISSION_STATE_NOT_STARTED if v.mission.items else M.MISSION_STATE_NO_MISSION
 
 
-def _item_local(v: Vehicle, item: Any) -> tuple[float | None, float | None, float | None]:
+def _item_local(v: Vehicle, item: Item) -> tuple[float | None, float | None, float | None]:
     """(n, e, d) an item asks for in this vehicle's frame; None keeps the current value."""
     fr = item.frame
     if fr == M.MAV_FRAME_LOCAL_NED:
@@ -78,12 +79,12 @@ def mission_target(v: Vehicle) -> None:
             e = v.e if e is None else e
             if cmd == M.MAV_CMD_NAV_LAND:
                 t = hold_at(n, e, 0.5)
-                t.speed_down_mps = v._role("speed_land")
+                t.speed_down_mps = v.role("speed_land")
             else:
                 t = hold_at(n, e, v.d if d is None else d)
             t.speed_xy_mps = v.speed_override_mps
-            v._target = t
-            v._taking_off = cmd == M.MAV_CMD_NAV_TAKEOFF
+            v.guide.target = t
+            v.guide.taking_off = cmd == M.MAV_CMD_NAV_TAKEOFF
             return
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
             if item.params[1] > 0:
@@ -91,11 +92,11 @@ def mission_target(v: Vehicle) -> None:
         elif cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             _item_reached(v)
             v.mission_state = M.MISSION_STATE_COMPLETE
-            v._enter(v.flavour.mode(v.flavour.rtl_mode))
+            v.enter_mode(v.flavour.mode(v.flavour.rtl_mode))
             v.mission_state = M.MISSION_STATE_COMPLETE
             return
         else:
-            v._note(f"mission item {v.mission_seq}: cmd {cmd} skipped")
+            v.note(f"mission item {v.mission_seq}: cmd {cmd} skipped")
         _item_reached(v)
         v.mission_seq += 1
     _mission_complete(v)
@@ -111,36 +112,36 @@ def _mission_complete(v: Vehicle) -> None:
     v.statustext(M.MAV_SEVERITY_INFO, "Mission finished")
     end = v.flavour.mission_end_mode
     if end is not None:
-        v._enter(v.flavour.mode(end))
+        v.enter_mode(v.flavour.mode(end))
         v.mission_state = M.MISSION_STATE_COMPLETE
     else:
-        v._target = hold_at(v.n, v.e, v.d if v.in_air else 0.0)
+        v.guide.target = hold_at(v.n, v.e, v.d if v.in_air else 0.0)
 
 
 def progress(v: Vehicle, t_s: float) -> None:
     """Advance past the current item once reached (acceptance radius, hold time, touchdown)."""
-    if v.mission_state != M.MISSION_STATE_ACTIVE or v._target is None:
+    if v.mission_state != M.MISSION_STATE_ACTIVE or v.guide.target is None:
         return
     items = v.mission.items
     if v.mission_seq >= len(items):
         return
     item = items[v.mission_seq]
-    tp = v._target.pos
+    tp = v.guide.target.pos
     if item.command == M.MAV_CMD_NAV_LAND:
-        if not v._touchdown:
+        if not v.guide.touchdown:
             return
     else:
-        radius = item.params[1] if item.params[1] > 0 else v._role("acceptance_m")
+        radius = item.params[1] if item.params[1] > 0 else v.role("acceptance_m")
         dist = math.dist((v.n, v.e, v.d), (tp[0], tp[1], tp[2]))
         if dist > max(radius, ARRIVE_ALT_M):
             return
         if item.command == M.MAV_CMD_NAV_WAYPOINT and item.params[0] > 0:
-            if v._wp_hold_until is None:
-                v._wp_hold_until = t_s + item.params[0]
-            if t_s < v._wp_hold_until:
+            if v.guide.wp_hold_until is None:
+                v.guide.wp_hold_until = t_s + item.params[0]
+            if t_s < v.guide.wp_hold_until:
                 return
-    v._wp_hold_until = None
-    v._taking_off = False
+    v.guide.wp_hold_until = None
+    v.guide.taking_off = False
     _item_reached(v)
     v.mission_seq += 1
     mission_target(v)

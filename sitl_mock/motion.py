@@ -47,16 +47,16 @@ def _advance(v: Vehicle, dt: float, blocked: np.ndarray | None, t_s: float) -> N
         else:
             v.vn = v.ve = v.vd = 0.0
         return
-    t = v._target
+    t = v.guide.target
     if t is None:
         return
     want = kinematics.desired_velocity((v.n, v.e, v.d), t, lim)
     if not v.in_air and want[2] >= 0:
         v.vn = v.ve = v.vd = 0.0
         v.d = 0.0
-        v._touchdown = True
+        v.guide.touchdown = True
         return
-    v._touchdown = False
+    v.guide.touchdown = False
     v0n, v0e = v.vn, v.ve
     v.vn, v.ve, v.vd = kinematics.track((v.vn, v.ve, v.vd), want, lim, dt)
     v.yaw_rad, v.yaw_rate_rps = kinematics.turn(v.yaw_rad, t, lim, dt)
@@ -80,10 +80,10 @@ def _integrate(v: Vehicle, dt: float, blocked: np.ndarray | None, t_s: float) ->
         if blocked is not None and not v.crashed:
             r, c = ned_to_cell(v.n, v.e, cs, origin=v.start_cell)
             if not (0 <= r < blocked.shape[0] and 0 <= c < blocked.shape[1]) or blocked[r, c]:
-                v._go_out(f"crash: wall at cell ({r}, {c})")
+                v.go_out(f"crash: wall at cell ({r}, {c})")
     if v.d >= 0.0:
         if v.vd > _FALL_CRASH_MPS and not v.armed:
-            v._go_out(f"crash: hit the ground at {v.vd:.1f} m/s")
+            v.go_out(f"crash: hit the ground at {v.vd:.1f} m/s")
         v.d = 0.0
         v.vd = min(v.vd, 0.0)
         if not v.armed:

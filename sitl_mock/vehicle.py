@@ -16,7 +16,6 @@ import math
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as M
@@ -24,11 +23,11 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 from sitl_mock import commands, failsafes, geo, mission_exec, motion
 from sitl_mock.commands import ACCEPTED, AUTOPILOT_COMPONENT
 from sitl_mock.flavours import HOLD, LAND, MISSION, OFFBOARD, RTL, TAKEOFF, Flavour, Mode
-from sitl_mock.kinematics import Limits, Target, hold_at
+from sitl_mock.guidance import GroundTimer, Guidance, OffboardSetpoint
+from sitl_mock.kinematics import Limits, hold_at
 from sitl_mock.link import Packer, VehicleLink
 from sitl_mock.missions import MissionProtocol
 from sitl_mock.params import ParamStore
-from sitl_mock.signing import SigningGuard
 from sitl_mock.streams import GPS_GLOBAL_ORIGIN, HOME_POSITION, StreamTable
 from sitl_mock.telemetry import Telemetry
 from swarmctl.wire.grid import Cell
@@ -54,7 +53,7 @@ class VehicleEnv:
     links: int
     signing_key: bytes | None
     clock: Callable[[], float]
-    log: Callable[..., None]
+    log: Callable[..., None]  # fleet.log(event, **fields): JSON lines
 
 
 class Vehicle:
@@ -63,7 +62,9 @@ class Vehicle:
     Hook attributes for perception and faults: ``sysid``, ``start_cell``, ``position_ned``,
     ``velocity_ned``, ``armed``, ``crashed`` (out of the mission: wall, ground impact or motor
     failure; ``out_reason`` says which), ``in_air``, ``time_boot_s``, ``mode_name``, ``link``.
-    Underscored attributes are state shared only with the behaviour modules of ``sitl_mock``.
+    The behaviour modules (``commands``, ``failsafes``, ``mission_exec``, ``motion``) change
+    the vehicle only through its public methods and its typed state records: ``guide``
+    (what it flies), ``setpoint`` (the last offboard setpoint), ``ground`` (auto-disarm timer).
     """
 
     def __init__(
@@ -80,22 +81,20 @@ class Vehicle:
         self.env = env
         self.link = VehicleLink(send_raw, env.clock)
         self.link.channels = env.links
-        self.link.receiver = lambda frame, msg, ch: commands.receive(self, frame, msg, ch)
+        #: checks, decodes, routes and dispatches what arrives (``commands``)
+        self.inbox = commands.Inbox(self, env.signing_key)
+        self.link.receiver = self.inbox.receive
         #: stream rates per link (channel), as the autopilot keeps them (``streams``)
         self.streams = [
             StreamTable(flavour.streams, ch, env.heartbeat_hz) for ch in range(env.links)
         ]
-        self._reply_channel = 0  # the link the message being handled came in on
-        self._routes: dict[int, set[int]] = {}  # system id -> links it was seen on
+        #: the link the message being handled came in on (replies go back on it)
+        self.reply_channel = 0
         self._requested: list[tuple[int, int]] = []  # (link, msg id) asked for once
         self._text_id = 0  # id of the last chunked STATUSTEXT
         self._boot_t0 = 0.0  # fleet time of the last boot (time_boot_ms counts from it)
         self._booting_until = -math.inf
         self._packers: dict[int, Packer] = {}
-        self._guard = SigningGuard(env.signing_key) if env.signing_key is not None else None
-        self._parser = M.MAVLink(None)
-        self.refusals: Counter[str] = Counter()
-        self._last_refusal_note = -math.inf
         self.handled = 0
 
         values = dict(flavour.params)
@@ -112,7 +111,7 @@ class Vehicle:
                 values[thresholds[2]] = env.battery_critical_fraction / 2
         self.params = ParamStore(values, flavour.int_params, flavour.param_c_cast)
         self.limits = Limits()
-        self._refresh_limits()
+        self.refresh_limits()
 
         self.n = self.e = self.d = 0.0
         self.vn = self.ve = self.vd = 0.0
@@ -123,24 +122,18 @@ class Vehicle:
         self.out_reason: str | None = None
         self.mode: Mode = flavour.mode(flavour.boot_mode)
         self.battery_fraction = 1.0
-        self._battery_fired: set[str] = set()
+        #: battery levels whose action has run (each acts once until the charge rises again)
+        self.battery_levels_fired: set[str] = set()
         self._gps_lost = False
-        self._target: Target | None = None
-        self._sp_t = -math.inf  # last offboard setpoint (simulated s)
-        self._sp: Target | None = None
-        self._velocity_zeroed = False
-        self._taking_off = False
-        self._rtl_phase: str | None = None
-        self._ground_s = 0.0
-        self._flown = False
-        self._touchdown = False
+        self.guide = Guidance()
+        self.setpoint = OffboardSetpoint()
+        self.ground = GroundTimer()
         self.speed_override_mps: float | None = None
         self.mission = MissionProtocol(
-            self.reply, lambda: mission_exec.on_new_mission(self), self._note
+            self.reply, lambda: mission_exec.on_new_mission(self), self.note
         )
         self.mission_seq = 0
         self.mission_state = M.MISSION_STATE_NO_MISSION
-        self._wp_hold_until: float | None = None
         self.telemetry = Telemetry(self)
         self._home = geo.offset_to_global(env.origin, *self._world_ne(0.0, 0.0), 0.0)
         self._home_announced = False
@@ -172,15 +165,15 @@ class Vehicle:
 
     def fail_motor(self, reason: str) -> None:
         """A motor failure: the vehicle disarms, falls and is out of the mission."""
-        self._go_out(f"motor failure: {reason}")
+        self.go_out(f"motor failure: {reason}")
 
     def set_battery_fraction(self, fraction: float) -> None:
         """Set the remaining charge (0..1); levels above it may trigger again later."""
         self.battery_fraction = max(0.0, min(1.0, float(fraction)))
-        self._battery_fired = {
+        self.battery_levels_fired = {
             b.level
             for b in self.flavour.battery
-            if b.level in self._battery_fired
+            if b.level in self.battery_levels_fired
             and self.battery_fraction <= self.params[b.threshold_param]
         }
 
@@ -189,11 +182,11 @@ class Vehicle:
         if self.env.gps_denied or available != self._gps_lost:
             return
         self._gps_lost = not available
-        self._log("gps", available=available)
+        self.log_event("gps", available=available)
         if not available:
             self.statustext(M.MAV_SEVERITY_CRITICAL, "GPS lost: landing")
             if self.in_air and not self.out:
-                self._enter(self.flavour.mode(self.flavour.land_mode))
+                self.enter_mode(self.flavour.mode(self.flavour.land_mode))
         else:
             self.statustext(M.MAV_SEVERITY_INFO, "GPS regained")
 
@@ -215,7 +208,7 @@ class Vehicle:
 
     def reply(self, msg: M.MAVLink_message) -> None:
         """Answer on the link the request came in on (COMMAND_ACK, mission protocol, ...)."""
-        self.send_as(AUTOPILOT_COMPONENT, msg, self._reply_channel)
+        self.send_as(AUTOPILOT_COMPONENT, msg, self.reply_channel)
 
     def send_as(
         self, component_id: int, msg: M.MAVLink_message, channel: int | None = None
@@ -279,9 +272,9 @@ class Vehicle:
     def landed_state(self) -> int:
         if not self.in_air:
             return M.MAV_LANDED_STATE_ON_GROUND
-        if self._taking_off:
+        if self.guide.taking_off:
             return M.MAV_LANDED_STATE_TAKEOFF
-        if self.mode.behaviour == LAND or self._rtl_phase == "land":
+        if self.mode.behaviour == LAND or self.guide.rtl_phase == "land":
             return M.MAV_LANDED_STATE_LANDING
         return M.MAV_LANDED_STATE_IN_AIR
 
@@ -315,15 +308,31 @@ class Vehicle:
         cs = self.env.cell_size_m
         return self.start_cell[0] * cs + n, self.start_cell[1] * cs + e
 
-    def _role(self, role: str) -> float:
+    def role(self, role: str) -> float:
+        """The parameter playing ``role`` in this flavour, in SI units (``Flavour.roles``)."""
         name, scale = self.flavour.roles[role]
         return self.params[name] * scale
 
-    def _refresh_limits(self) -> None:
+    @property
+    def refusals(self) -> Counter[str]:
+        """Incoming frames refused by the signing check, by reason."""
+        return self.inbox.refusals
+
+    def set_param(self, name: str, value: float) -> None:
+        """Store a parameter (PARAM_SET) and apply what depends on it."""
+        self.params.set(name, value)
+        self.refresh_limits()
+
+    def request_once(self, channel: int, msg_id: int) -> None:
+        """Send message ``msg_id`` once on ``channel`` at the next tick (ArduPilot's queued
+        REQUEST_MESSAGE, answered after the COMMAND_ACK)."""
+        self._requested.append((channel, msg_id))
+
+    def refresh_limits(self) -> None:
         # The autopilots store any value a PARAM_SET sends (range metadata is advisory); the
         # point-mass model needs positive finite limits, so it clamps them (a mock limit).
         def limit(role: str) -> float:
-            return min(max(self._role(role), _MIN_LIMIT), _MAX_LIMIT)
+            return min(max(self.role(role), _MIN_LIMIT), _MAX_LIMIT)
 
         self.limits = Limits(
             speed_xy_mps=limit("speed_xy"),
@@ -333,78 +342,82 @@ class Vehicle:
             yaw_rate_dps=limit("yaw_rate"),
         )
 
-    def _log(self, event: str, **fields: Any) -> None:
+    def log_event(self, event: str, **fields: object) -> None:
+        """One line in the mock's log, with this vehicle's sysid."""
         self.env.log(event, sysid=self.sysid, **fields)
 
-    def _note(self, text: str) -> None:
+    def note(self, text: str) -> None:
+        """A warning the operator should see: STATUSTEXT on every link, and the log."""
         self.statustext(M.MAV_SEVERITY_WARNING, text)
-        self._log("note", text=text)
+        self.log_event("note", text=text)
 
-    def _go_out(self, reason: str) -> None:
+    def go_out(self, reason: str) -> None:
+        """Out of the mission for good (crash, motor failure, empty battery): disarmed."""
         if self.crashed:
             return
         self.crashed = True
         self.out_reason = reason
         self.armed = False
-        self._target = None
-        self._taking_off = False
+        self.guide.target = None
+        self.guide.taking_off = False
         self.statustext(M.MAV_SEVERITY_EMERGENCY, reason)
-        self._log("out", reason=reason, position_ned=[self.n, self.e, self.d])
+        self.log_event("out", reason=reason, position_ned=[self.n, self.e, self.d])
 
     # -- modes -----------------------------------------------------------------------------
-    def _enter(self, mode: Mode) -> None:
+    def enter_mode(self, mode: Mode) -> None:
         """Switch mode and set the behaviour's first target (checks are the caller's)."""
         self.mode = mode
-        self._taking_off = False
-        self._rtl_phase = None
-        self._touchdown = False
+        self.guide.reset_phase()
         self.speed_override_mps = None
         b = mode.behaviour
         here = hold_at(self.n, self.e, self.d if self.in_air else 0.0)
         if b == HOLD:
-            self._target = here
+            self.guide.target = here
         elif b == OFFBOARD:
-            self._target = self._sp if self._sp is not None else here
+            self.guide.target = self.setpoint.target if self.setpoint.target is not None else here
         elif b == TAKEOFF:
-            self._begin_takeoff(self._role("takeoff_alt"))
+            self.begin_takeoff(self.role("takeoff_alt"))
         elif b == MISSION:
             if self.mission_state in (M.MISSION_STATE_COMPLETE, M.MISSION_STATE_NO_MISSION):
                 self.mission_seq = 0
             self.mission_state = M.MISSION_STATE_ACTIVE
-            self._wp_hold_until = None
+            self.guide.wp_hold_until = None
             mission_exec.mission_target(self)
         elif b == RTL:
-            self._rtl_phase = "climb"
-            up = max(-self.d, self._role("rtl_alt"))
-            self._target = hold_at(self.n, self.e, -up)
+            self.guide.rtl_phase = "climb"
+            up = max(-self.d, self.role("rtl_alt"))
+            self.guide.target = hold_at(self.n, self.e, -up)
         elif b == LAND:
-            self._land_here()
+            self.land_here()
         if b != MISSION and self.mission_state == M.MISSION_STATE_ACTIVE:
             self.mission_state = M.MISSION_STATE_PAUSED
-        self._log("mode", mode=mode.name)
+        self.log_event("mode", mode=mode.name)
 
-    def _land_here(self) -> None:
+    def land_here(self) -> None:
+        """Descend where it is at the flavour's landing speed until touchdown."""
         t = hold_at(self.n, self.e, 0.5)  # below ground: descends until touchdown
-        t.speed_down_mps = self._role("speed_land")
-        self._target = t
+        t.speed_down_mps = self.role("speed_land")
+        self.guide.target = t
 
-    def _begin_takeoff(self, alt_m: float) -> None:
-        self._taking_off = True
-        self._target = hold_at(self.n, self.e, -alt_m)
+    def begin_takeoff(self, alt_m: float) -> None:
+        """Climb where it is to ``alt_m`` above its start (the takeoff phase)."""
+        self.guide.taking_off = True
+        self.guide.target = hold_at(self.n, self.e, -alt_m)
 
-    def _mode_request(self, custom_mode: int, t_s: float) -> int:
+    def request_mode(self, custom_mode: int, t_s: float) -> int:
+        """A client's mode change (SET_MODE, DO_SET_MODE, LAND, RTL): the MAV_RESULT."""
         mode = self.flavour.mode_by_custom(custom_mode)
         if mode is None or self.out:
             return self.flavour.mode_denied
         if mode.behaviour == OFFBOARD:
             need = self.flavour.offboard_needs_recent_setpoint_s
-            if need is not None and t_s - self._sp_t > need:
-                self._note("offboard refused: no setpoint")
+            if need is not None and self.setpoint.silent_s(t_s) > need:
+                self.note("offboard refused: no setpoint")
                 return self.flavour.mode_denied
         if mode.behaviour == MISSION and not self.mission.items:
             return self.flavour.mode_denied
         if mode is not self.mode:
-            self._enter(mode)
+            self.enter_mode(mode)
         return ACCEPTED
 
     @property
@@ -416,33 +429,40 @@ class Vehicle:
         clock (time_boot_ms) from 0, boot mode, every link's stream rates back to their
         defaults (ArduPilot: 0 Hz until asked again), the EKF aligning again, home announced
         again; parameters and the stored mission are kept, as in the autopilots' storage."""
-        self._log("reboot")
+        self.log_event("reboot")
         self._booting_until = t_s + REBOOT_S
         self._boot_t0 = self._booting_until
         self.time_boot_s = 0.0
         self.armed = False  # a forced reboot in the air drops the vehicle
-        self._taking_off = False
+        self.guide.taking_off = False
         self.mode = self.flavour.mode(self.flavour.boot_mode)
-        self._target = None
-        self._sp = None
-        self._sp_t = -math.inf
+        self.guide.target = None
+        self.setpoint.clear()
         self._home_announced = False
-        self._routes.clear()
+        self.inbox.forget_routes()
         self._requested.clear()
         for table in self.streams:
             table.reset(self._booting_until)
 
-    def _disarm(self, why: str) -> None:
+    def arm(self) -> None:
+        """Arm (the caller has checked prearm): the current mode starts over."""
+        self.armed = True
+        self.ground.reset()
+        self.enter_mode(self.mode)
+        self.statustext(M.MAV_SEVERITY_INFO, "Armed")
+        self.log_event("armed")
+
+    def disarm(self, why: str) -> None:
         self.armed = False
-        self._taking_off = False
+        self.guide.taking_off = False
         text = self.flavour.landed_disarm_text if why == "landed" else f"Disarmed ({why})"
         self.statustext(M.MAV_SEVERITY_INFO, text)
-        self._log("disarmed", why=why)
+        self.log_event("disarmed", why=why)
 
     # -- the tick --------------------------------------------------------------------------
     def step(
         self, t_s: float, dt: float, blocked: np.ndarray | None
-    ) -> list[tuple[int | None, Any]]:
+    ) -> list[tuple[int | None, M.MAVLink_message]]:
         """Advance to simulated time ``t_s``; returns the telemetry due as (link, message)
         pairs, link None = every link (sent by the caller so the fleet can count them)."""
         if t_s < self._booting_until:  # rebooting: silent, deaf, on the ground
@@ -453,14 +473,16 @@ class Vehicle:
             failsafes.apply(self, t_s, dt)
             self._guide(t_s)
             motion.advance(self, dt, blocked, t_s)
-        out: list[tuple[int | None, Any]] = []
+        out: list[tuple[int | None, M.MAVLink_message]] = []
         if self.flavour.announces_home and not self._home_announced and self.ekf_position_ok():
             # ArduPilot sends HOME_POSITION and GPS_GLOBAL_ORIGIN to every link when the EKF
             # origin and home are set (AP_AHRS / Copter::set_home -> gcs().send_message).
             self._home_announced = True
             for msg_id in (HOME_POSITION, GPS_GLOBAL_ORIGIN):
-                out.append((None, self.telemetry.build(msg_id)))
-        built: dict[int, Any] = {}
+                home = self.telemetry.build(msg_id)
+                if home is not None:
+                    out.append((None, home))
+        built: dict[int, M.MAVLink_message | None] = {}
         for ch, msg_id in self._requested:
             msg = self.telemetry.build(msg_id)
             if msg is not None:
@@ -470,28 +492,29 @@ class Vehicle:
             for msg_id in table.due(t_s):
                 if msg_id not in built:
                     built[msg_id] = self.telemetry.build(msg_id)
-                if built[msg_id] is not None:
-                    out.append((ch, built[msg_id]))
+                msg = built[msg_id]
+                if msg is not None:
+                    out.append((ch, msg))
         return out
 
     def _guide(self, t_s: float) -> None:
         """Phase changes of the current behaviour: takeoff done, RTL legs, mission items."""
-        t = self._target
+        t = self.guide.target
         if t is None or self.out:
             return
         b = self.mode.behaviour
-        if self._taking_off and b != MISSION and t.pos[2] is not None:
+        if self.guide.taking_off and b != MISSION and t.pos[2] is not None:
             if abs(self.d - t.pos[2]) < motion.ARRIVE_ALT_M:
-                self._taking_off = False
+                self.guide.taking_off = False
                 if b == TAKEOFF:
-                    self._enter(self.flavour.mode(self.flavour.hold_mode))
-                    self._target = t  # hold at the takeoff altitude, not where it is now
+                    self.enter_mode(self.flavour.mode(self.flavour.hold_mode))
+                    self.guide.target = t  # hold at the takeoff altitude, not where it is now
         elif b == RTL:
-            if self._rtl_phase == "climb" and abs(self.d - t.pos[2]) < motion.ARRIVE_ALT_M:
-                self._rtl_phase = "return"
-                self._target = hold_at(0.0, 0.0, t.pos[2])
-            elif self._rtl_phase == "return" and math.hypot(self.n, self.e) < 0.5:
-                self._rtl_phase = "land"
-                self._land_here()
+            if self.guide.rtl_phase == "climb" and abs(self.d - t.pos[2]) < motion.ARRIVE_ALT_M:
+                self.guide.rtl_phase = "return"
+                self.guide.target = hold_at(0.0, 0.0, t.pos[2])
+            elif self.guide.rtl_phase == "return" and math.hypot(self.n, self.e) < 0.5:
+                self.guide.rtl_phase = "land"
+                self.land_here()
         elif b == MISSION:
             mission_exec.progress(self, t_s)

@@ -1,12 +1,16 @@
-"""MAVLink 2 message signing with pymavlink: load the key, configure encoder and parsers.
+"""MAVLink 2 message signing, the one implementation the controller and the mock share: load
+the key, configure a pymavlink encoder/parser, and check raw frames with a reason.
 
 We sign everything we send. With ``require`` set, incoming packets that are unsigned (MAVLink 1
 included: the downgrade of CVE-2020-10283) or badly signed are refused; pymavlink reports them as
-"Invalid signature" and the link counts them.
+"Invalid signature" and the link counts them. ``SigningGuard`` checks a raw frame before it is
+decoded and says why it is refused (the mock's vehicles count refusals by reason).
 """
 
 from __future__ import annotations
 
+import hashlib
+import struct
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +22,13 @@ from swarmctl.errors import UserError
 KEY_BYTES = 32
 #: signing timestamps count 10 µs units since 2015-01-01 00:00 UTC (MAVLink 2 spec)
 _EPOCH_2015_S = 1420070400
+_V2 = 0xFD
+_INCOMPAT_SIGNED = 0x01
+#: a new stream may start at most this far (10 µs units) behind our clock: pymavlink's rule
+_NEW_STREAM_WINDOW = 6000 * 1000
+_TIMESTAMP = struct.Struct("<IH")  # the 48-bit timestamp after the link id
+
+MAVLINK1, UNSIGNED, BAD_SIGNATURE, REPLAY = "mavlink1", "unsigned", "bad_signature", "replay"
 
 
 @dataclass(frozen=True)
@@ -78,3 +89,44 @@ def _refuse(_mav: mavlink.MAVLink, _msg_id: int) -> bool:
 
 def _accept(_mav: mavlink.MAVLink, _msg_id: int) -> bool:
     return True
+
+
+class SigningGuard:
+    """Refuses raw incoming frames that are not correctly signed with ``key``, with the reason:
+    MAVLink 1 (cannot be signed), unsigned, a signature that does not match the key
+    (SHA-256 of key + frame up to the timestamp, first 6 bytes: MAVLink 2 signing spec), or a
+    timestamp not newer than the last one of its (link id, system, component) stream, or a
+    new stream more than 60 s behind our clock (replay).
+
+    The signature is checked before the stream's timestamp is stored, so a forged frame cannot
+    move a stream's clock ahead (pymavlink stores a new stream's timestamp first).
+    """
+
+    def __init__(self, key: bytes) -> None:
+        if len(key) != KEY_BYTES:
+            raise ValueError(f"signing key must be {KEY_BYTES} bytes, got {len(key)}")
+        self._key = key
+        self._streams: dict[tuple[int, int, int], int] = {}
+
+    def check(self, frame: bytes) -> str | None:
+        """None when the frame is acceptable, else the refusal reason."""
+        if not frame or frame[0] != _V2:
+            return MAVLINK1
+        if len(frame) < 3 or not frame[2] & _INCOMPAT_SIGNED:
+            return UNSIGNED
+        if len(frame) < 12 + 13:
+            return BAD_SIGNATURE
+        link_id = frame[-13]
+        lo, hi = _TIMESTAMP.unpack_from(frame, len(frame) - 12)
+        stamp = lo | (hi << 32)
+        if hashlib.sha256(self._key + frame[:-6]).digest()[:6] != frame[-6:]:
+            return BAD_SIGNATURE
+        stream = (link_id, frame[5], frame[6])
+        last = self._streams.get(stream)
+        if last is None:
+            if stamp + _NEW_STREAM_WINDOW < signing_timestamp():
+                return REPLAY
+        elif stamp <= last:
+            return REPLAY
+        self._streams[stream] = stamp
+        return None

@@ -153,7 +153,7 @@ async def _fuzz(autopilot: str, count: int, seed: int) -> None:
     try:
         async with fleet(autopilot, speedup=20.0, ekf_align_s=0.5) as mock:
             await _blast(mock.endpoints[0], frames(seed, count))
-            assert not mock._task.done(), "the tick stopped"
+            assert mock.running, "the tick stopped"
             assert mock.handled > count // 10  # most valid frames were acted on
             await _recover_and_fly(mock, autopilot)
     finally:

@@ -13,7 +13,7 @@ from pymavlink.dialects.v10 import ardupilotmega as M1
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from sitl_mock.cli import build_parser, config_from_args
-from sitl_mock.signing import split_frames
+from sitl_mock.link import split_frames
 from swarmctl.errors import UserError
 from swarmctl.wire.signing import load_key, signing_timestamp
 from tests.sitl_mock.clients import Pymav, fleet, until
