@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from sitl_mock.config import MockConfig
 from sitl_mock.fleet import MockFleet
+from sitl_mock.tasks import MockCrashed
 from sitl_mock.vehicle import Vehicle
 
-__all__ = ["MockConfig", "MockFleet", "Vehicle"]
+__all__ = ["MockConfig", "MockCrashed", "MockFleet", "Vehicle"]

@@ -221,13 +221,18 @@ def _on_param_read(v: Vehicle, msg: M.MAVLink_param_request_read_message) -> Non
 
 def _on_param_set(v: Vehicle, msg: M.MAVLink_param_set_message) -> None:
     """Store a known parameter with a finite value and echo it on every link (both
-    autopilots); unknown names and NaN/infinite values get no PARAM_VALUE (ArduPilot
-    ``GCS_MAVLINK::handle_param_set`` ignores an unknown name and a NaN/inf value)."""
+    autopilots); unknown names, NaN/infinite values and (PX4) a mismatched type get no
+    PARAM_VALUE (ArduPilot ``GCS_MAVLINK::handle_param_set`` ignores an unknown name and a
+    NaN/inf value; PX4 ``MavlinkParametersManager::handle_message`` an unknown name and a type
+    mismatch; the mock also refuses NaN/inf on PX4, where a float would store it)."""
     name = _pid(msg)
     if name not in v.params:
         v.log_event("param_unknown", name=name)
         return
     value = v.params.from_wire(name, msg.param_value, msg.param_type)
+    if value is None:
+        v.log_event("param_refused", name=name, param_type=msg.param_type)
+        return
     if not math.isfinite(value):
         v.log_event("param_refused", name=name, value=str(value))
         return
@@ -245,9 +250,21 @@ def _param_value(v: Vehicle, name: str, channel: int | None) -> None:
     )
 
 
+def _arm_action(v: Vehicle, param1: float) -> bool | None:
+    """True: arm, False: disarm, None: neither (NaN, infinite, another number)."""
+    if not math.isfinite(param1):
+        return None
+    if v.flavour.arm_param_rounded:  # C lroundf: halves away from zero
+        param1 = math.copysign(math.floor(abs(param1) + 0.5), param1)
+    return True if param1 == 1 else False if param1 == 0 else None
+
+
 def _cmd_arm(v: Vehicle, p: list[float], src: Src, t_s: float) -> int:
+    action = _arm_action(v, p[0])
+    if action is None:
+        return v.flavour.arm_param_refused
     force = _int(p[1]) == _FORCE_MAGIC
-    if p[0] >= 0.5:
+    if action:
         if v.armed:
             return ACCEPTED
         if not v.prearm_ok() and not (force and not v.out):

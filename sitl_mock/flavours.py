@@ -72,6 +72,11 @@ class Flavour:
     offboard_needs_recent_setpoint_s: float | None  # PX4 refuses OFFBOARD without a setpoint
     offboard_loss: str  # "hold" (switch to hold_mode) or "zero_velocity"
     arm_denied: int
+    #: ARM_DISARM param1 that is neither arm nor disarm: PX4 rounds it (``lroundf``) and
+    #: refuses other values ("Unsupported ARM_DISARM param", Commander.cpp); ArduPilot wants
+    #: exactly 1 or 0, else UNSUPPORTED (``GCS_MAVLINK::handle_command_component_arm_disarm``)
+    arm_param_rounded: bool
+    arm_param_refused: int
     mode_denied: int
     param_c_cast: bool  # ArduPilot sends integer params as float values; PX4 bytewise
     capabilities: int
@@ -141,6 +146,8 @@ PX4 = Flavour(
     offboard_needs_recent_setpoint_s=0.5,
     offboard_loss="hold",
     arm_denied=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
+    arm_param_rounded=True,
+    arm_param_refused=mavlink.MAV_RESULT_DENIED,
     mode_denied=mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
     param_c_cast=False,
     capabilities=_CAPS | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE,
@@ -226,6 +233,8 @@ ARDUPILOT = Flavour(
     offboard_needs_recent_setpoint_s=None,
     offboard_loss="zero_velocity",
     arm_denied=mavlink.MAV_RESULT_FAILED,
+    arm_param_rounded=False,
+    arm_param_refused=mavlink.MAV_RESULT_UNSUPPORTED,
     mode_denied=mavlink.MAV_RESULT_FAILED,
     param_c_cast=True,
     capabilities=_CAPS | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST,

@@ -14,6 +14,7 @@ INT32 = mavlink.MAV_PARAM_TYPE_INT32
 REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 _I = struct.Struct("<i")
 _F = struct.Struct("<f")
+_INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
 
 
 class ParamStore:
@@ -38,8 +39,13 @@ class ParamStore:
         return name in self._values
 
     def set(self, name: str, value: float) -> None:
-        """Set a known parameter (integers rounded)."""
-        self._values[name] = int(round(value)) if name in self._int else float(value)
+        """Set a known parameter to a finite value; integers are rounded and kept within
+        int32, as ArduPilot's ``AP_Param::set_float`` constrains to the type's range (PX4's
+        bytewise integers are always within it)."""
+        if name in self._int:
+            self._values[name] = min(max(int(round(value)), _INT32_MIN), _INT32_MAX)
+        else:
+            self._values[name] = float(value)
 
     def name_at(self, index: int) -> str | None:
         return self._names[index] if 0 <= index < len(self._names) else None
@@ -57,8 +63,20 @@ class ParamStore:
             return _F.unpack(_I.pack(int(v)))[0]
         return float(v)
 
-    def from_wire(self, name: str, value: float, param_type: int) -> float:
-        """Decode a PARAM_SET value sent with ``param_type`` in this flavour's encoding."""
-        if param_type != REAL32 and not self._c_cast:
+    def from_wire(self, name: str, value: float, param_type: int) -> float | None:
+        """Decode a PARAM_SET value sent with ``param_type`` in this flavour's encoding; None
+        when the flavour ignores the set.
+
+        ArduPilot takes the float and converts it to the parameter's own type, whatever
+        ``param_type`` says (``GCS_MAVLINK::handle_param_set``). PX4 ignores a set whose type
+        is not the parameter's ("param types mismatch") and copies the 4 bytes otherwise
+        (``MavlinkParametersManager::handle_message``, ``param_set(param, &set.param_value)``).
+        """
+        if self._c_cast:
+            return float(value)
+        is_int = name in self._int
+        if param_type != (INT32 if is_int else REAL32):
+            return None
+        if is_int:
             return float(_I.unpack(_F.pack(value))[0])
         return float(value)

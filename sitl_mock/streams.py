@@ -294,7 +294,13 @@ class StreamTable:
         msg_id = int(param1) if math.isfinite(param1) else 0
         iv = self.interval_s.get(msg_id)
         if self.policy.groups is None:
-            return ACCEPTED, msg_id & 0xFFFF, 0 if iv is None else int(round(iv * 1e6))
+            return ACCEPTED, msg_id & 0xFFFF, 0 if iv is None else _interval_us(iv)
         if not 0 <= msg_id < 2**16 or not self.policy.known(msg_id):
             return FAILED, msg_id & 0xFFFF, 0
-        return ACCEPTED, msg_id, -1 if iv is None else int(round(iv * 1e6))
+        return ACCEPTED, msg_id, -1 if iv is None else _interval_us(iv)
+
+
+def _interval_us(interval_s: float) -> int:
+    """MESSAGE_INTERVAL.interval_us is an int32: a slower stream (a huge requested interval)
+    reports the longest interval it can carry (the autopilots keep intervals in C ints)."""
+    return min(int(round(interval_s * 1e6)), 2**31 - 1)

@@ -59,14 +59,18 @@ class OwnedTasks:
         tb: TracebackType | None = None,
     ) -> None:
         """Cancel every task and wait for them; raise ``MockCrashed`` if one had crashed.
-        Pass the exception leaving the owner's ``async with`` (the group's cancellation of a
-        crash arrives as one)."""
+        Pass the exception leaving the owner's ``async with``: the group's cancellation of the
+        owner after a crash arrives as a CancelledError and becomes ``MockCrashed``."""
         exit_stack, self._exit, self._group = self._exit, None, None
         if exit_stack is None:
             return
         for task in self._tasks:
             task.cancel()
         self._tasks = []
+        if not isinstance(exc, asyncio.CancelledError):
+            # the owner's own error (a failed assertion, Ctrl-C) goes on unchanged after the
+            # tasks are stopped; only the cancellation a crash caused is the group's business
+            exc_type, exc, tb = None, None, None
         try:
             await exit_stack.__aexit__(exc_type, exc, tb)
         except BaseExceptionGroup as group:

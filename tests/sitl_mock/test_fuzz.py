@@ -1,16 +1,22 @@
 """Bounded fuzzing of a mock vehicle over real UDP: random and mutated MAVLink frames (bit flips,
-bad CRC, wrong lengths, truncation, MAVLink 1, unknown ids, extreme and non-finite values, raw
-garbage), after which the mock is still running and a normal pymavlink client still flies it.
+bad CRC, wrong lengths, truncation, MAVLink 1, unknown ids, extreme and non-finite values and
+integers beyond every C type in COMMAND_LONG/INT, SET_MESSAGE_INTERVAL,
+SET_POSITION_TARGET_LOCAL_NED and PARAM_SET, raw garbage), after which the mock is still
+running and a normal pymavlink client still flies it.
 
-Every handler validates its inputs: no exception may reach the event loop or stop the tick.
-The frames come from a seeded generator, so a failure can be replayed.
+Every handler validates its inputs: no exception may reach the event loop, stop the tick or
+even be caught as a malformed field (the mock's log has no ``bad_message``/``bad_command``).
+The frames come from a seeded generator, so a failure can be replayed. Each run is bounded in
+count (the frames) and in wall time (``asyncio.timeout``).
 """
 
 from __future__ import annotations
 
 import asyncio
+import json
 import random
 import socket
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -19,7 +25,26 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from tests.sitl_mock.clients import Pymav, fleet, mavutil, until
 
-EXTREMES = (float("nan"), float("inf"), float("-inf"), 3e38, -3e38, 0.0, -1.0, 65536.0, 4.3e9)
+EXTREMES = (
+    float("nan"),
+    float("inf"),
+    float("-inf"),
+    3e38,
+    -3e38,
+    0.0,
+    -0.0,
+    -1.0,
+    1e-45,  # a float32 subnormal
+    65536.0,
+    2.0**31,
+    -(2.0**31) - 1,
+    4.3e9,
+    2.0**53,
+    1e19,  # beyond int64
+    -1e19,
+)
+#: message ids asked for in SET_MESSAGE_INTERVAL / REQUEST_MESSAGE: real, unknown and huge
+MSG_IDS = (0, 30, 32, 33, 147, 242, 65535, 65536, 2**24, 4.3e9, 1e19)
 COMMANDS = (511, 510, 512, 400, 22, 176, 21, 20, 300, 178, 224, 520, 31000, 246)
 PARAMS = (
     b"MIS_TAKEOFF_ALT",
@@ -37,15 +62,23 @@ def _value(rng: random.Random) -> float:
     return rng.choice(EXTREMES) if rng.random() < 0.5 else rng.uniform(-1e6, 1e6)
 
 
-def _message(rng: random.Random) -> Any:
+def _message(rng: random.Random) -> M.MAVLink_message:
     v = lambda: _value(rng)  # noqa: E731
-    kind = rng.randrange(8)
+    kind = rng.randrange(10)
+    if kind == 8:  # SET_MESSAGE_INTERVAL / GET_MESSAGE_INTERVAL / REQUEST_MESSAGE
+        command = rng.choice((511, 511, 510, 512))
+        msg_id = rng.choice(MSG_IDS) if rng.random() < 0.7 else v()
+        return M.MAVLink_command_long_message(1, 1, command, 0, msg_id, *[v() for _ in range(6)])
+    if kind == 9:  # PARAM_SET of a real parameter with an extreme value and any type
+        name = rng.choice(PARAMS[:4])
+        return M.MAVLink_param_set_message(1, 1, name, v(), rng.choice((1, 2, 5, 6, 9, 10, 255)))
     if kind == 0:
         return M.MAVLink_command_long_message(
             1, 1, rng.choice(COMMANDS), 0, *[v() for _ in range(7)]
         )
     if kind == 1:
-        big = (rng.randrange(-(2**31), 2**31) for _ in range(2))
+        ends = (-(2**31), 2**31 - 1, 0)  # int32 x, y at their limits, or anywhere
+        big = (rng.choice((*ends, rng.randrange(-(2**31), 2**31))) for _ in range(2))
         return M.MAVLink_command_int_message(
             1, 1, 0, rng.choice(COMMANDS), 0, 0, v(), v(), v(), v(), *big, v()
         )
@@ -88,10 +121,12 @@ def frames(seed: int, count: int) -> list[bytes]:
             buf[1] = rng.randrange(256)
         elif mutation == 4:  # truncated
             del buf[rng.randrange(1, len(buf)) :]
-        elif mutation == 5:  # MAVLink 1
+        elif mutation == 5:  # MAVLink 1 (the same kinds of message, where MAVLink 1 has them)
             cmd = M1.MAVLink_command_long_message(
                 1, 1, rng.choice(COMMANDS), 0, *[_value(rng) for _ in range(7)]
             )
+            if rng.random() < 0.5:
+                cmd = M1.MAVLink_param_set_message(1, 1, rng.choice(PARAMS), _value(rng), 9)
             buf = bytearray(cmd.pack(v1))
         elif mutation == 6:  # unknown message id
             buf[7:10] = rng.randrange(2**24).to_bytes(3, "little")
@@ -145,28 +180,32 @@ async def _recover_and_fly(mock: Any, autopilot: str) -> None:
         gcs.close()
 
 
-async def _fuzz(autopilot: str, count: int, seed: int) -> None:
+async def _fuzz(autopilot: str, count: int, seed: int, wall_limit_s: float, log: Path) -> None:
     loop = asyncio.get_running_loop()
     errors: list[dict] = []
     previous = loop.get_exception_handler()
     loop.set_exception_handler(lambda _loop, context: errors.append(context))
     try:
-        async with fleet(autopilot, speedup=20.0, ekf_align_s=0.5) as mock:
-            await _blast(mock.endpoints[0], frames(seed, count))
-            assert mock.running, "the tick stopped"
-            assert mock.handled > count // 10  # most valid frames were acted on
-            await _recover_and_fly(mock, autopilot)
+        async with asyncio.timeout(wall_limit_s):
+            async with fleet(autopilot, speedup=20.0, ekf_align_s=0.5, log_path=log) as mock:
+                await _blast(mock.endpoints[0], frames(seed, count))
+                assert mock.running, "the tick stopped"
+                assert mock.handled > count // 10  # most valid frames were acted on
+                await _recover_and_fly(mock, autopilot)
     finally:
         loop.set_exception_handler(previous)
     assert errors == []
+    events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
+    assert "bad_message" not in events and "bad_command" not in events
+    assert "crash" not in events
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-async def test_5000_fuzzed_frames_then_a_normal_flight(autopilot: str) -> None:
-    await _fuzz(autopilot, 5_000, seed=0)
+async def test_5000_fuzzed_frames_then_a_normal_flight(autopilot: str, tmp_path: Path) -> None:
+    await _fuzz(autopilot, 5_000, seed=0, wall_limit_s=60.0, log=tmp_path / "mock.jsonl")
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-async def test_100000_fuzzed_frames_then_a_normal_flight(autopilot: str) -> None:
-    await _fuzz(autopilot, 100_000, seed=1)
+async def test_100000_fuzzed_frames_then_a_normal_flight(autopilot: str, tmp_path: Path) -> None:
+    await _fuzz(autopilot, 100_000, seed=1, wall_limit_s=280.0, log=tmp_path / "mock.jsonl")
