@@ -30,7 +30,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -47,6 +47,9 @@ from swarmctl.errors import UserError
 from swarmctl.wire.endpoint import Endpoint, parse_endpoint
 from swarmctl.wire.grid import Cell
 from swarmctl.wire.transports import Peer, Transport, make_transport
+
+if TYPE_CHECKING:
+    from swarmctl.mission import Mission
 
 #: the vehicle's autopilot component, which reports its position
 _AUTOPILOT_COMPONENT = 1
@@ -75,7 +78,7 @@ class Tracked:
     uav: str
     sysid: int
     start: Cell
-    encoder: Any
+    encoder: mavlink2.MAVLink
     scan_gate: RateGate
     heartbeat_gate: RateGate
     link: Transport | None = None
@@ -105,7 +108,7 @@ class Attachment:
     """
 
     endpoints: Sequence[Endpoint]
-    mission: Any
+    mission: Mission
     sysids: Sequence[int] | None = None
     config: PerceptionConfig = field(default_factory=PerceptionConfig)
     forward: Endpoint | None = None
@@ -137,7 +140,7 @@ class Attachment:
             )
         self.perception = WorldPerception(self.mission.world, self.mission.sensor)
         self._heartbeat = heartbeat()
-        self._parsers: dict[tuple[int, Peer], Any] = {}
+        self._parsers: dict[tuple[int, Peer], mavlink2.MAVLink] = {}
         self._links: list[Transport] = []
         self._forward: Transport | None = None
         self._tasks = OwnedTasks()  # the hello loop, cancelled on close
@@ -213,7 +216,7 @@ class Attachment:
         for msg in messages:
             self._handle(msg, link, peer)
 
-    def _handle(self, msg: Any, link: Transport, peer: Peer) -> None:
+    def _handle(self, msg: mavlink2.MAVLink_message, link: Transport, peer: Peer) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
             self.bad_packets += 1
@@ -298,13 +301,13 @@ class Attachment:
                 "sent REQUEST_DATA_STREAM for the POSITION group"
             )
 
-    def _send(self, tracked: Tracked, msg: Any) -> None:
+    def _send(self, tracked: Tracked, msg: mavlink2.MAVLink_message) -> None:
         data = msg.pack(tracked.encoder)
         if tracked.link is not None:
             tracked.link.send(data, tracked.peer)
 
     def _publish(self, tracked: Tracked, state: VehicleState) -> None:
-        out: list[Any] = []
+        out: list[mavlink2.MAVLink_message] = []
         if tracked.heartbeat_gate.due(state.time_boot_s):
             out.append(self._heartbeat)
         if tracked.scan_gate.due(state.time_boot_s):

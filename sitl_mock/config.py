@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sitl_mock.faults import FaultSchedule
+    from swarmctl.mission import Mission
 
 AUTOPILOTS = ("px4", "ardupilot")
 #: simulated seconds a cold ArduCopter SITL needs before its EKF has a position (measured,
@@ -44,11 +48,11 @@ class MockConfig:
 
     count: int = 1
     autopilot: str = "px4"
-    mission: Any = None
+    mission: Mission | None = None
     speedup: float = 1.0
     base_port: int = 14540
     network: str | None = None
-    faults: Any = None
+    faults: str | Path | FaultSchedule | None = None
     signing_key: bytes | None = None
     log_path: str | Path | None = None
     tick_hz: float = 50.0

@@ -25,12 +25,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
 from swarmctl.errors import UserError
+
+if TYPE_CHECKING:
+    from sitl_mock.fleet import MockFleet
+    from sitl_mock.vehicle import Vehicle
 
 LINK_KINDS = ("packet_loss", "latency", "link_cut")
 #: kind -> the keys it accepts besides ``kind`` and ``vehicle``
@@ -146,7 +150,7 @@ class _Run:
     """One fault applied to one vehicle, and where it is in its life."""
 
     fault: Fault
-    vehicle: Any
+    vehicle: Vehicle
     started: bool = False
     ended: bool = False
 
@@ -159,10 +163,10 @@ class FaultSchedule:
     seed: int = 0
     source: str = "faults"
     _runs: list[_Run] = field(default_factory=list, init=False, repr=False)
-    _fleet: Any = field(default=None, init=False, repr=False)
+    _fleet: MockFleet | None = field(default=None, init=False, repr=False)
     _shapers: dict[int, LinkShaper] = field(default_factory=dict, init=False, repr=False)
 
-    def attach(self, fleet: Any) -> None:
+    def attach(self, fleet: MockFleet) -> None:
         """Install the faults on ``fleet``: link shapers now, the rest from ``fleet.on_tick``.
 
         Raises:
@@ -237,7 +241,7 @@ class FaultSchedule:
         )
 
 
-def _just_above_critical(vehicle: Any) -> float:
+def _just_above_critical(vehicle: Vehicle) -> float:
     """A charge the vehicle's own drain takes below its critical threshold on its next tick.
 
     Setting the charge does not fire a battery failsafe on the mock (only crossing a level

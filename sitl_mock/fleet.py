@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
@@ -32,6 +32,9 @@ from sitl_mock.ports import free_udp_ports
 from sitl_mock.tasks import MockCrashed, OwnedTasks
 from sitl_mock.vehicle import Vehicle, VehicleEnv
 from swarmctl.errors import UserError
+
+if TYPE_CHECKING:
+    from sitl_mock.perception import FleetPerception
 
 DEFAULT_BATTERY_CAPACITY_S = 1800.0
 #: a tick later than this many periods advances simulated time by only this many (a stall)
@@ -74,7 +77,7 @@ class MockFleet:
         self.speedup = float(config.speedup)
         self.flavour = FLAVOURS[config.autopilot]
         self.on_tick: list[Callable[[float], None]] = []
-        self.perception: Any = None
+        self.perception: FleetPerception | None = None
         self.ticks = 0
         self.sent = 0
         self._t_at_tick = 0.0  # simulated time of the last tick
@@ -167,7 +170,7 @@ class MockFleet:
         """True while the tick runs (between start and stop, and it has not crashed)."""
         return self._tasks.running
 
-    def log(self, event: str, **fields: Any) -> None:
+    def log(self, event: str, **fields: object) -> None:
         """One JSON line in the mock's own log (``MockConfig.log_path``), flushed."""
         if self._log_file is None:
             return

@@ -20,12 +20,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from swarmctl.wire.grid import Cell, cell_to_ned, ned_to_cell
 from swarmctl.wire.sensor import MAX_SECTORS, SENSOR_TYPE_LASER, Observation, SensorModel
+
+if TYPE_CHECKING:
+    from sitl_mock.fleet import MockFleet
+    from sitl_mock.vehicle import Vehicle
+    from swarmctl.world.truth import World
 
 #: ``MAV_COMP_ID_ONBOARD_COMPUTER``: the companion that publishes perception.
 PERCEPTION_COMPONENT = mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER
@@ -73,7 +78,7 @@ class WorldPerception:
         sensor: the mission's sensor model.
     """
 
-    def __init__(self, world: Any, sensor: SensorModel) -> None:
+    def __init__(self, world: World, sensor: SensorModel) -> None:
         self.world = world
         self.sensor = sensor
         self.cell_size_m = float(world.cell_size_m)
@@ -88,7 +93,7 @@ class WorldPerception:
         """What the vehicle perceives now: the world's observation at its cell."""
         return self.world.observe(self.cell_of(state), t_world_s, self.sensor)
 
-    def messages(self, state: VehicleState, t_world_s: float) -> list[Any]:
+    def messages(self, state: VehicleState, t_world_s: float) -> list[mavlink2.MAVLink_message]:
         """LANDING_TARGET per detected victim, then the OBSTACLE_DISTANCE they belong to.
 
         ``t_world_s`` is the world's (mission) time, which decides hazards; ``time_usec`` of every
@@ -96,11 +101,11 @@ class WorldPerception:
         """
         return self.encode(self.observe(state, t_world_s), state)
 
-    def encode(self, obs: Observation, state: VehicleState) -> list[Any]:
+    def encode(self, obs: Observation, state: VehicleState) -> list[mavlink2.MAVLink_message]:
         """The MAVLink messages of one observation taken in ``state``."""
         time_usec = int(round(state.time_boot_s * 1e6))
         north, east, down = state.position_ned_m
-        out: list[Any] = []
+        out: list[mavlink2.MAVLink_message] = []
         for victim in obs.victims:
             x, y = cell_to_ned(victim, self.cell_size_m, origin=state.start_cell)
             out.append(
@@ -140,7 +145,7 @@ class WorldPerception:
         return out
 
 
-def heartbeat() -> Any:
+def heartbeat() -> mavlink2.MAVLink_heartbeat_message:
     """The companion's HEARTBEAT: onboard controller, no autopilot, active."""
     return mavlink2.MAVLink_heartbeat_message(
         type=mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
@@ -181,7 +186,9 @@ class FleetPerception:
     the companion's heartbeat goes on.
     """
 
-    def __init__(self, fleet: Any, perception: WorldPerception, config: PerceptionConfig) -> None:
+    def __init__(
+        self, fleet: MockFleet, perception: WorldPerception, config: PerceptionConfig
+    ) -> None:
         self.fleet = fleet
         self.perception = perception
         self.config = config
@@ -205,13 +212,13 @@ class FleetPerception:
                     vehicle.send_as(PERCEPTION_COMPONENT, msg)
 
 
-def state_of(vehicle: Any) -> VehicleState:
+def state_of(vehicle: Vehicle) -> VehicleState:
     """The :class:`VehicleState` of an in-process mock ``Vehicle``."""
     n, e, d = (float(v) for v in vehicle.position_ned)
     return VehicleState(tuple(vehicle.start_cell), (n, e, d), float(vehicle.time_boot_s))
 
 
-def install(fleet: Any, config: PerceptionConfig | None = None) -> FleetPerception:
+def install(fleet: MockFleet, config: PerceptionConfig | None = None) -> FleetPerception:
     """Publish ``fleet.mission``'s world as perception from every vehicle of ``fleet``.
 
     Registers the publisher on ``fleet.on_tick`` and returns it (faults use its
