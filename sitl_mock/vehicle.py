@@ -303,7 +303,7 @@ class Vehicle:
     def mission_status(self) -> tuple[int, int, int]:
         return self.mission_seq, len(self.mission.items), self.mission_state
 
-    # -- internals -------------------------------------------------------------------------
+    # -- for the behaviour modules -------------------------------------------------------
     def _world_ne(self, n: float, e: float) -> tuple[float, float]:
         cs = self.env.cell_size_m
         return self.start_cell[0] * cs + n, self.start_cell[1] * cs + e
