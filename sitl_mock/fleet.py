@@ -184,6 +184,11 @@ class MockFleet:
         """Incoming messages the vehicles acted on."""
         return sum(v.handled for v in self.vehicles)
 
+    @property
+    def datagrams_in(self) -> int:
+        """UDP datagrams the fleet's sockets received (acted on or not)."""
+        return sum(p.datagrams_in for p in self._ports)
+
     # -- lifecycle -------------------------------------------------------------------------
     async def start(self) -> None:
         """Open the sockets, install perception and faults, start the tick."""

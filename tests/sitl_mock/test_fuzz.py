@@ -17,12 +17,12 @@ import json
 import random
 import socket
 from pathlib import Path
-from typing import Any
 
 import pytest
 from pymavlink.dialects.v10 import ardupilotmega as M1
 from pymavlink.dialects.v20 import ardupilotmega as M
 
+from sitl_mock import MockFleet
 from tests.sitl_mock.clients import Pymav, fleet, mavutil, until
 
 EXTREMES = (
@@ -136,9 +136,12 @@ def frames(seed: int, count: int) -> list[bytes]:
     return out
 
 
-async def _blast(endpoint: str, datagrams: list[bytes]) -> None:
-    """Send the datagrams from the endpoint's port (where the vehicle talks to)."""
-    port = int(endpoint.rsplit(":", 1)[1])
+async def _blast(mock: MockFleet, datagrams: list[bytes]) -> None:
+    """Send the datagrams from the first endpoint's port (where vehicle 1 talks to), a burst at
+    a time, each burst only once the mock has received the one before (so none is lost in a
+    full socket buffer: every frame counted is one the mock read)."""
+    port = int(mock.endpoints[0].rsplit(":", 1)[1])
+    start = mock.datagrams_in
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", port))
         s.settimeout(5.0)
@@ -146,13 +149,25 @@ async def _blast(endpoint: str, datagrams: list[bytes]) -> None:
         for i, data in enumerate(datagrams):
             s.sendto(data, vehicle)
             if i % BURST == BURST - 1:
-                await asyncio.sleep(0.002)
+                read = lambda n=i + 1: mock.datagrams_in - start >= n  # noqa: E731
+                await until(read, 5, "the burst read", poll_s=0.001)
+        await until(lambda: mock.datagrams_in - start >= len(datagrams), 5, "every datagram read")
+        # Recovery starts here, while the vehicle's address is known: the fuzz may validly have
+        # stopped HEARTBEAT (ArduPilot lets SET_MESSAGE_INTERVAL change it) and every other
+        # stream, and a client can only talk to a vehicle it hears. Ask for 1 Hz again.
+        await asyncio.sleep(0.3)
+        mav = M.MAVLink(None, srcSystem=255, srcComponent=190)
+        ask = M.MAVLink_command_long_message(
+            1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, M.MAVLINK_MSG_ID_HEARTBEAT, 1e6, 0, 0, 0, 0, 0
+        )
+        s.sendto(ask.pack(mav), vehicle)
     await asyncio.sleep(0.3)
 
 
-async def _recover_and_fly(mock: Any, autopilot: str) -> None:
+async def _recover_and_fly(mock: MockFleet, autopilot: str) -> None:
     """What an operator does after garbage on the link: put the parameters back, land if it
-    is flying, then a whole normal flight: arm, take off, land, disarmed."""
+    is flying, choose the mode to take off in, then a whole normal flight: heartbeat, arm, take
+    off, land, disarmed (each command answered ACCEPTED)."""
     v = mock.vehicles[0]
     gcs = Pymav(mock.endpoints[0])
     try:
@@ -169,6 +184,9 @@ async def _recover_and_fly(mock: Any, autopilot: str) -> None:
             await until(v.ekf_position_ok, 5, "EKF aligned")
             gcs.conn.set_mode("GUIDED")
             await gcs.recv("HEARTBEAT", 3, lambda m: mavutil.mode_string_v10(m) == "GUIDED")
+        else:  # the fuzz may have left it in any mode (RTL would climb once armed): LOITER
+            hold = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 3)
+            assert await gcs.command(M.MAV_CMD_DO_SET_MODE, *hold) == M.MAV_RESULT_ACCEPTED
         assert await gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
         alt = float("nan") if autopilot == "px4" else 2.5
         assert await gcs.command(M.MAV_CMD_NAV_TAKEOFF, *[0.0] * 6, alt) == M.MAV_RESULT_ACCEPTED
@@ -188,7 +206,7 @@ async def _fuzz(autopilot: str, count: int, seed: int, wall_limit_s: float, log:
     try:
         async with asyncio.timeout(wall_limit_s):
             async with fleet(autopilot, speedup=20.0, ekf_align_s=0.5, log_path=log) as mock:
-                await _blast(mock.endpoints[0], frames(seed, count))
+                await _blast(mock, frames(seed, count))
                 assert mock.running, "the tick stopped"
                 assert mock.handled > count // 10  # most valid frames were acted on
                 await _recover_and_fly(mock, autopilot)
