@@ -307,6 +307,9 @@ class MockFleet:
         self.log("crash", task=task, error=repr(exc))
 
     def close(self) -> None:
+        """Close the sockets and the log; datagrams held by a fault shaper are dropped."""
+        for v in self.vehicles:
+            v.link.close()
         for p in self._ports:
             p.close()
         self._ports = []

@@ -80,6 +80,23 @@ class VehicleLink:
         self.receiver: Receiver | None = None
         self.sent_packets = 0
         self.received_packets = 0
+        self._delayed: set[asyncio.TimerHandle] = set()  # shaped datagrams still in flight
+
+    def close(self) -> None:
+        """Drop the datagrams a shaper still holds (the fleet is stopping)."""
+        for handle in self._delayed:
+            handle.cancel()
+        self._delayed.clear()
+
+    def _later(self, delay_s: float, deliver: Callable[[], None]) -> None:
+        """Run ``deliver`` after ``delay_s`` wall seconds, cancelled by ``close``."""
+
+        def fire() -> None:
+            self._delayed.discard(handle)
+            deliver()
+
+        handle = asyncio.get_running_loop().call_later(delay_s, fire)
+        self._delayed.add(handle)
 
     def send(self, data: bytes, channel: int | None = None) -> None:
         """Send on ``channel`` (None: on every channel)."""
@@ -92,12 +109,11 @@ class VehicleLink:
         if self.shaper is None:
             self._send_raw(channel, data)
             return
-        loop = asyncio.get_running_loop()
         for delay, d in self.shaper.outgoing(data, self._clock()):
             if delay <= 0:
                 self._send_raw(channel, d)
             else:
-                loop.call_later(delay, self._send_raw, channel, d)
+                self._later(delay, lambda d=d: self._send_raw(channel, d))
 
     def deliver(self, frame: bytes, msg: mavlink.MAVLink_message | None, channel: int = 0) -> None:
         """A frame arrived on ``channel`` (``msg`` is its decoding, or None if undecodable)."""
@@ -107,12 +123,12 @@ class VehicleLink:
         if self.shaper is None:
             self.receiver(frame, msg, channel)
             return
-        loop = asyncio.get_running_loop()
+        receiver = self.receiver
         for delay, d in self.shaper.incoming(frame, self._clock()):
             if delay <= 0:
-                self.receiver(d, None if d != frame else msg, channel)
+                receiver(d, None if d != frame else msg, channel)
             else:
-                loop.call_later(delay, self.receiver, d, None, channel)
+                self._later(delay, lambda d=d: receiver(d, None, channel))
 
 
 class _Datagrams(asyncio.DatagramProtocol):
