@@ -13,6 +13,7 @@ import contextlib
 import importlib
 import signal
 import sys
+from collections.abc import Callable
 
 from sitl_mock.config import AUTOPILOTS, EKF_COLD_START_S, MockConfig
 from sitl_mock.tasks import MockCrashed
@@ -104,7 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _subcommand(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Namespace] | None:
+def _subcommand(argv: list[str]) -> Callable[[], int | None] | None:
+    """The run of a subcommand (``sitl-mock world ...``) with its parsed flags, or None."""
     if not argv or argv[0] not in SUBCOMMANDS:
         return None
     module_name, help_text = SUBCOMMANDS[argv[0]]
@@ -112,8 +114,7 @@ def _subcommand(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Name
     sp = _Parser(prog=f"sitl-mock {argv[0]}", description=help_text)
     module.add_arguments(sp)
     args = sp.parse_args(argv[1:])
-    args._run = module.run
-    return sp, args
+    return lambda: module.run(args)
 
 
 def config_from_args(args: argparse.Namespace) -> MockConfig:
@@ -174,9 +175,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sitl-mock`` console script."""
     argv = sys.argv[1:] if argv is None else argv
     try:
-        sub = _subcommand(argv)
-        if sub is not None:
-            return int(sub[1]._run(sub[1]) or 0)
+        run = _subcommand(argv)
+        if run is not None:
+            return int(run() or 0)
         args = build_parser().parse_args(argv)
         asyncio.run(serve(config_from_args(args)))
     except UserError as exc:

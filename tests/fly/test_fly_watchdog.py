@@ -74,11 +74,10 @@ def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_co
 
 
 async def test_a_loop_stalled_at_start_up_retries_the_refused_takeoff(tmp_path, monkeypatch):
-    """The event loop stalls 2.3 s (23 simulated s) between arming and takeoff: the vehicle
-    disarms by itself and refuses the takeoff for now (TEMPORARILY_REJECTED, as PX4 does when
-    disarmed); preflight arms again and the mission flies."""
-    import time
-
+    """The controller stalls 2.3 s (23 simulated s) between arming and takeoff while the
+    autopilot runs on (a separate SITL would; the embedded mock's clock stops only when its own
+    loop does): the vehicle disarms by itself and refuses the takeoff for now
+    (TEMPORARILY_REJECTED, as PX4 does when disarmed); preflight arms again and it flies."""
     from swarmctl.fleet.vehicle import Vehicle
 
     original = Vehicle.takeoff
@@ -87,7 +86,7 @@ async def test_a_loop_stalled_at_start_up_retries_the_refused_takeoff(tmp_path, 
     async def stalling_takeoff(self, altitude_m):
         if not stalled:
             stalled.append(self.name)
-            time.sleep(2.3)  # the whole loop stops, not just this coroutine
+            await asyncio.sleep(2.3)  # this coroutine stalls, the mock keeps its time
         return await original(self, altitude_m)
 
     monkeypatch.setattr(Vehicle, "takeoff", stalling_takeoff)
