@@ -106,3 +106,16 @@ async def test_stop_cancels_the_tick_and_a_second_stop_is_harmless() -> None:
     await asyncio.sleep(0.1)
     assert mock.ticks == ticks
     await mock.stop()
+
+
+def test_sitl_mock_exits_1_with_one_line_when_its_tick_crashes(monkeypatch, capsys) -> None:
+    from sitl_mock import cli
+    from sitl_mock.vehicle import Vehicle
+
+    def broken_step(self, t_s, dt, blocked):
+        raise RuntimeError("a bug in a vehicle")
+
+    monkeypatch.setattr(Vehicle, "step", broken_step)
+    assert cli.main(["--count", "1", "--base-port", "0", "--speedup", "5"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("sitl-mock: error: a task of the mock crashed: RuntimeError")
