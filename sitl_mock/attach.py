@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import contextlib
 import math
 import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from types import TracebackType
+from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -42,10 +42,14 @@ from sitl_mock.perception import (
     WorldPerception,
     heartbeat,
 )
+from sitl_mock.tasks import OwnedTasks
 from swarmctl.errors import UserError
 from swarmctl.wire.endpoint import Endpoint, parse_endpoint
 from swarmctl.wire.grid import Cell
 from swarmctl.wire.transports import Peer, Transport, make_transport
+
+if TYPE_CHECKING:
+    from swarmctl.mission import Mission
 
 #: the vehicle's autopilot component, which reports its position
 _AUTOPILOT_COMPONENT = 1
@@ -74,7 +78,7 @@ class Tracked:
     uav: str
     sysid: int
     start: Cell
-    encoder: Any
+    encoder: mavlink2.MAVLink
     scan_gate: RateGate
     heartbeat_gate: RateGate
     link: Transport | None = None
@@ -104,7 +108,7 @@ class Attachment:
     """
 
     endpoints: Sequence[Endpoint]
-    mission: Any
+    mission: Mission
     sysids: Sequence[int] | None = None
     config: PerceptionConfig = field(default_factory=PerceptionConfig)
     forward: Endpoint | None = None
@@ -136,10 +140,10 @@ class Attachment:
             )
         self.perception = WorldPerception(self.mission.world, self.mission.sensor)
         self._heartbeat = heartbeat()
-        self._parsers: dict[tuple[int, Peer], Any] = {}
+        self._parsers: dict[tuple[int, Peer], mavlink2.MAVLink] = {}
         self._links: list[Transport] = []
         self._forward: Transport | None = None
-        self._hello_task: asyncio.Task[None] | None = None
+        self._tasks = OwnedTasks()  # the hello loop, cancelled on close
 
     async def __aenter__(self) -> Attachment:
         try:
@@ -153,20 +157,31 @@ class Attachment:
         except BaseException:
             await self.close()
             raise
-        self._hello_task = asyncio.create_task(self._hello())
+        await self._tasks.open()
+        self._tasks.start(self._hello(), name="attach hello")
         return self
 
-    async def __aexit__(self, *exc: object) -> None:
-        await self.close()
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        await self.close(exc_type, exc, tb)
 
-    async def close(self) -> None:
-        if self._hello_task is not None:
-            self._hello_task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._hello_task
-        for link in [*self._links, self._forward]:
-            if link is not None:
-                await link.close()
+    async def close(
+        self,
+        exc_type: type[BaseException] | None = None,
+        exc: BaseException | None = None,
+        tb: TracebackType | None = None,
+    ) -> None:
+        """Stop the hello loop (``MockCrashed`` if it had crashed) and close the links."""
+        try:
+            await self._tasks.close(exc_type, exc, tb)
+        finally:
+            for link in [*self._links, self._forward]:
+                if link is not None:
+                    await link.close()
 
     async def _hello(self) -> None:
         """Heartbeats for vehicles not found yet, so udpout/tcp peers learn about us."""
@@ -201,7 +216,7 @@ class Attachment:
         for msg in messages:
             self._handle(msg, link, peer)
 
-    def _handle(self, msg: Any, link: Transport, peer: Peer) -> None:
+    def _handle(self, msg: mavlink2.MAVLink_message, link: Transport, peer: Peer) -> None:
         kind = msg.get_type()
         if kind == "BAD_DATA":
             self.bad_packets += 1
@@ -286,13 +301,13 @@ class Attachment:
                 "sent REQUEST_DATA_STREAM for the POSITION group"
             )
 
-    def _send(self, tracked: Tracked, msg: Any) -> None:
+    def _send(self, tracked: Tracked, msg: mavlink2.MAVLink_message) -> None:
         data = msg.pack(tracked.encoder)
         if tracked.link is not None:
             tracked.link.send(data, tracked.peer)
 
     def _publish(self, tracked: Tracked, state: VehicleState) -> None:
-        out: list[Any] = []
+        out: list[mavlink2.MAVLink_message] = []
         if tracked.heartbeat_gate.due(state.time_boot_s):
             out.append(self._heartbeat)
         if tracked.scan_gate.due(state.time_boot_s):
