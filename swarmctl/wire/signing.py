@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import struct
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -81,6 +82,27 @@ def configure(mav: mavlink.MAVLink, config: SigningConfig) -> None:
     mav.signing.sign_outgoing = True
     mav.signing.timestamp = signing_timestamp()
     mav.signing.allow_unsigned_callback = _refuse if config.require else _accept
+    mav.check_signature = _signature_first(mav, config.key)  # type: ignore[method-assign]
+
+
+def _signature_first(mav: mavlink.MAVLink, key: bytes) -> Callable[[bytearray, int, int], bool]:
+    """pymavlink's ``check_signature`` stores a frame's timestamp as its stream's newest before
+    it compares the signature, so one forged frame with a far-future timestamp would make every
+    genuine frame of that stream "old" (a denial of service). Compare the signature first and
+    let only correctly signed frames reach pymavlink's timestamp rules."""
+    timestamp_rules = mav.check_signature
+
+    def check(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+        if len(msgbuf) < 13 or _signature(key, msgbuf) != msgbuf[-6:]:
+            return False
+        return timestamp_rules(msgbuf, src_system, src_component)
+
+    return check
+
+
+def _signature(key: bytes, frame: bytes | bytearray) -> bytes:
+    """The MAVLink 2 signature: SHA-256 of key + frame up to the timestamp's end, 6 bytes."""
+    return hashlib.sha256(key + bytes(frame[:-6])).digest()[:6]
 
 
 def _refuse(_mav: mavlink.MAVLink, _msg_id: int) -> bool:
@@ -119,7 +141,7 @@ class SigningGuard:
         link_id = frame[-13]
         lo, hi = _TIMESTAMP.unpack_from(frame, len(frame) - 12)
         stamp = lo | (hi << 32)
-        if hashlib.sha256(self._key + frame[:-6]).digest()[:6] != frame[-6:]:
+        if _signature(self._key, frame) != frame[-6:]:
             return BAD_SIGNATURE
         stream = (link_id, frame[5], frame[6])
         last = self._streams.get(stream)

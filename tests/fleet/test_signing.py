@@ -5,9 +5,11 @@ from __future__ import annotations
 import asyncio
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.errors import UserError
 from swarmctl.fleet import Link, LinkConfig, SigningConfig, Vehicle, load_key
+from swarmctl.wire import signing
 from tests.fleet.peer import PeerAutopilot, PeerConfig
 
 KEY = bytes(range(32))
@@ -73,3 +75,26 @@ def test_bad_key_file_names_the_file(tmp_path, content):
 def test_missing_key_file_names_the_file(tmp_path):
     with pytest.raises(UserError, match="nope.key: cannot read signing key"):
         load_key(tmp_path / "nope.key")
+
+
+def _signed_heartbeat(key: bytes, stamp: int) -> bytes:
+    """A HEARTBEAT of system 1 signed with ``key`` at signing timestamp ``stamp``."""
+    sender = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    signing.configure(sender, SigningConfig(key))
+    sender.signing.timestamp = stamp
+    msg = sender.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 0)
+    return bytes(msg.pack(sender))
+
+
+def test_a_forged_future_timestamp_does_not_lock_out_the_genuine_stream():
+    """A badly signed frame claiming a vehicle's stream with a far-future timestamp is refused
+    and leaves the stream's clock alone: the vehicle's next genuine frame is accepted."""
+    receiver = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    receiver.robust_parsing = True  # as the link parses: a refused frame is BAD_DATA
+    signing.configure(receiver, SigningConfig(KEY, require=True))
+    now = signing.signing_timestamp()
+    first = _signed_heartbeat(KEY, now)
+    forged = bytearray(_signed_heartbeat(OTHER, now + 10**12))  # same stream, wrong key
+    later = _signed_heartbeat(KEY, now + 100)
+    kinds = [receiver.parse_char(bytearray(frame)).get_type() for frame in (first, forged, later)]
+    assert kinds == ["HEARTBEAT", "BAD_DATA", "HEARTBEAT"]
