@@ -44,9 +44,9 @@ class JointSteps:
             if reason is not None:
                 self.state.end_reason = reason
                 return
-            before = len(engine.trace)
+            before = engine.decisions_made
             moves = engine.decide()
-            for step, uid, frm, to in engine.trace[before:]:
+            for step, uid, frm, to in engine.decisions_since(before):
                 self.recorder.emit(
                     ev.Decision(step, uid, list(frm), list(to), action_between(frm, to))
                 )

@@ -76,6 +76,20 @@ class StepReport:
     failed: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class _Move:
+    """One agent's move of a joint step: where it was, meant to go, and ended up."""
+
+    before: Cell
+    intended: Cell
+    reached: Cell
+    revisit: bool
+
+
+#: one decision: (joint step, agent, from cell, to cell)
+Decision = tuple[int, str, Cell, Cell]
+
+
 class MissionEngine:
     """Shared belief + planner + reservations + Eq. 20 for one mission."""
 
@@ -91,7 +105,7 @@ class MissionEngine:
         self.done = False
         self.done_reason = ""
         self.found_victims: dict[Cell, tuple[str, int]] = {}
-        self.trace: list[tuple[int, str, Cell, Cell]] = []
+        self._trace: list[Decision] = []
         self.collisions = 0
         self.revisits = 0
         self.collisions_by_agent: dict[str, int] = {a: 0 for a in config.agents}
@@ -116,6 +130,21 @@ class MissionEngine:
     def target_of(self, agent: str) -> Cell | None:
         return self.planner.target_of(agent)
 
+    @property
+    def decisions_made(self) -> int:
+        """Decisions so far (one per live agent per joint step): an index for
+        :meth:`decisions_since`."""
+        return len(self._trace)
+
+    def decisions_since(self, index: int) -> list[Decision]:
+        """The decisions made after the first ``index`` ones, oldest first (a copy)."""
+        return self._trace[index:]
+
+    @property
+    def trace(self) -> tuple[Decision, ...]:
+        """Every decision of the mission, oldest first."""
+        return tuple(self._trace)
+
     def view(self) -> PlannerView:
         return PlannerView(
             belief=self.belief,
@@ -137,7 +166,7 @@ class MissionEngine:
         self.planner.reset(self.config.shape, self.config.agents, self.config.n_victims)
         for a in self.live:
             self._visited.add(self.positions[a])
-            self._perceive(a, observations[a])
+            self._observe(a, observations[a])
         self._check_done()
 
     def decide(self) -> dict[str, Cell]:
@@ -160,67 +189,91 @@ class MissionEngine:
             self.collisions += 1
             self.collisions_by_agent[a] += 1
         for a in self.live:
-            self.trace.append((self.step, a, self.positions[a], end[a]))
+            self._trace.append((self.step, a, self.positions[a], end[a]))
         return dict(end)
 
     def advance(self, observations: Mapping[str, Observation]) -> StepReport:
-        """Integrate the perception at the cells reached, score the step, learn, check done."""
+        """Integrate the perception at the cells reached, score the step, learn, check done.
+
+        One joint step in named parts, each over the agents in fleet order: :meth:`_move`
+        (where each one is now), :meth:`_resolve` (moves the truth did not execute),
+        :meth:`_observe` (belief and victims), :meth:`_drain_battery` and :meth:`_score`
+        (Eq. 20); then the planner learns from the rewards.
+        """
         if not self._pending:
             raise RuntimeError("decide() before advance()")
         pending, self._pending = self._pending, {}
-        self.step += 1
-        cfg = self.config
-        new_victims: dict[Cell, str] = {}
-        rewards: dict[str, float] = {}
-        walls: list[str] = []
-        failed: list[str] = []
         missing = [a for a in self.live if a in pending and a not in observations]
         if missing:
             raise ValueError(
                 f"advance() needs an observation of every live agent, missing {missing}"
             )
-        for a in self.live:
-            if a not in pending:
-                continue
-            before, intended = pending[a]
-            obs = observations[a]
-            reached = (int(obs.cell[0]), int(obs.cell[1]))
-            hit_wall = intended != before and reached != intended
-            if hit_wall:
-                walls.append(a)
-                self.collisions += 1
-                self.collisions_by_agent[a] += 1
-            moved = reached != before
-            revisit = moved and reached in self._visited
-            if moved:
-                self.moves_by_agent[a] += 1
-                if revisit:
-                    self.revisits += 1
-                    self.revisits_by_agent[a] += 1
-                self._visited.add(reached)
-            self.positions[a] = reached
-            found = self._perceive(a, obs)
-            for v in found:
-                new_victims[v] = a
-            depleted = cfg.battery_steps is not None and self.moves_by_agent[a] >= cfg.battery_steps
-            if depleted:
-                failed.append(a)
-            rewards[a] = step_reward(
-                cfg.reward,
-                failed=depleted,
-                new_victims=len(found),
-                refused=a in self._refused or hit_wall,
-                revisit=revisit,
-            )
+        self.step += 1
+        agents = [a for a in self.live if a in pending]
+        moves = {a: self._move(a, pending[a], observations[a]) for a in agents}
+        walls = self._resolve(moves)
+        found = {a: self._observe(a, observations[a]) for a in agents}
+        depleted = self._drain_battery(agents)
+        rewards = self._score(moves, walls, found, depleted)
+        self.planner.learn(self.view(), rewards, frozenset(depleted))
+        self._check_done()
+        new_victims = {v: a for a in agents for v in found[a]}
+        return StepReport(
+            self.step, dict(self.positions), new_victims, rewards, tuple(walls), tuple(depleted)
+        )
+
+    def _move(self, agent: str, pending: tuple[Cell, Cell], obs: Observation) -> _Move:
+        """The agent is where its perception says; a move into a visited cell is a revisit."""
+        before, intended = pending
+        reached = (int(obs.cell[0]), int(obs.cell[1]))
+        moved = reached != before
+        revisit = moved and reached in self._visited
+        if moved:
+            self.moves_by_agent[agent] += 1
+            if revisit:
+                self.revisits += 1
+                self.revisits_by_agent[agent] += 1
+            self._visited.add(reached)
+        self.positions[agent] = reached
+        return _Move(before, intended, reached, revisit)
+
+    def _resolve(self, moves: Mapping[str, _Move]) -> list[str]:
+        """Agents whose move the truth did not execute (an unseen wall): counted as collisions
+        and handed to the planner as ``collided`` at the next decision."""
+        walls = [a for a, m in moves.items() if m.intended != m.before and m.reached != m.intended]
+        for a in walls:
+            self.collisions += 1
+            self.collisions_by_agent[a] += 1
         self._collided = frozenset(walls)
-        for a in failed:
+        return walls
+
+    def _drain_battery(self, agents: list[str]) -> list[str]:
+        """Agents whose battery ran out with this move: they fail and leave."""
+        limit = self.config.battery_steps
+        depleted = [a for a in agents if limit is not None and self.moves_by_agent[a] >= limit]
+        for a in depleted:
             self._leave(a)
             self.failed[a] = "battery depleted"
-        self.planner.learn(self.view(), rewards, frozenset(failed))
-        self._check_done()
-        return StepReport(
-            self.step, dict(self.positions), new_victims, rewards, tuple(walls), tuple(failed)
-        )
+        return depleted
+
+    def _score(
+        self,
+        moves: Mapping[str, _Move],
+        walls: list[str],
+        found: Mapping[str, list[Cell]],
+        depleted: list[str],
+    ) -> dict[str, float]:
+        """Eq. 20 for every agent that moved this step."""
+        return {
+            a: step_reward(
+                self.config.reward,
+                failed=a in depleted,
+                new_victims=len(found[a]),
+                refused=a in self._refused or a in walls,
+                revisit=m.revisit,
+            )
+            for a, m in moves.items()
+        }
 
     # ----------------------------------------------------------------- faults
     def fail(self, agent: str, reason: str) -> None:
@@ -251,7 +304,7 @@ class MissionEngine:
         self.live = tuple(a for a in self.config.agents if a in self.live or a == agent)
         self.positions[agent] = cell
         self._visited.add(cell)
-        self._perceive(agent, observation)
+        self._observe(agent, observation)
         if self.done and self.done_reason == "fleet_lost":
             self.done, self.done_reason = False, ""
         self._check_done()
@@ -262,7 +315,9 @@ class MissionEngine:
         self._pending.pop(agent, None)
         self.planner.remove(agent)
 
-    def _perceive(self, agent: str, obs: Observation) -> list[Cell]:
+    def _observe(self, agent: str, obs: Observation) -> list[Cell]:
+        """Integrate one perception into the shared belief; the victims it found first (credited
+        to ``agent`` at this step, so a victim two UAVs see counts once)."""
         self.belief.integrate(obs)
         self.belief.blacklist_unobservable(self.positions[agent])
         found = []

@@ -156,3 +156,28 @@ def test_q_tables_save_and_load_carry_learning(rooms, tmp_path):
     assert planner.steps["a"] == first.planner.steps["a"]
     with pytest.raises(UserError, match="qtable_out"):
         make_planner("cme").save(tmp_path / "x.npz")
+
+
+def test_decisions_since_gives_one_joint_step_and_a_copy(rooms):
+    starts = {"a": (1, 1), "b": (7, 1)}
+    config = EngineConfig(
+        shape=rooms.shape,
+        agents=tuple(starts),
+        starts=starts,
+        sensor=SENSOR,
+        n_victims=len(rooms.victims),
+        max_steps=50,
+    )
+    engine = MissionEngine(config, make_planner("gwo", {}, 0))
+    engine.start({a: rooms.observe(c, 0.0, SENSOR) for a, c in starts.items()})
+    before = engine.decisions_made
+    moves = engine.decide()
+    step = engine.decisions_since(before)
+    assert [(s, a, to) for s, a, _, to in step] == [(0, a, moves[a]) for a in ("a", "b")]
+    step.clear()
+    assert len(engine.decisions_since(before)) == 2
+    engine.advance({a: rooms.observe(c, 0.0, SENSOR) for a, c in moves.items()})
+    nxt = engine.decisions_made
+    engine.decide()
+    assert [s for s, *_ in engine.decisions_since(nxt)] == [1, 1]
+    assert engine.trace[:2] == tuple(engine.decisions_since(before)[:2])
