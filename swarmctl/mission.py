@@ -25,6 +25,7 @@ from swarmctl.world.generate import KINDS, generate, param_names
 from swarmctl.world.hazards import Collapse, Fire, Hazard, Smoke
 from swarmctl.world.maps import load_movingai
 from swarmctl.world.truth import World
+from swarmctl.world.victims import draw_victims
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,9 @@ class Mission:
     origin: GeoOrigin | None
     gps_denied: bool
     signing: SigningSpec | None
+    victims_random: int | None = None
+    """``world.victims: {random: N}``: N victims drawn from the planner seed (the run's seed),
+    redrawn whenever the seed changes; None = the file's fixed placement."""
 
     @property
     def step_duration_s(self) -> float:
@@ -140,7 +144,23 @@ class Mission:
             seed=self.planner.seed if seed is None else seed,
             params=dict(self.planner.params if params is None else params),
         )
-        return dataclasses.replace(self, planner=planner)
+        return dataclasses.replace(self, planner=planner)._drawn()
+
+    def with_random_victims(self) -> Mission:
+        """The same mission with as many victims as it has, drawn per run (``bench --victims
+        random``) instead of placed by the file."""
+        count = self.victims_random or len(self.world.victims)
+        return dataclasses.replace(self, victims_random=count)._drawn()
+
+    def _drawn(self) -> Mission:
+        """The victims of this mission's seed when they are drawn per run (else itself)."""
+        if self.victims_random is None:
+            return self
+        victims = draw_victims(
+            self.world, list(self.starts.values()), self.sensor, self.victims_random,
+            self.planner.seed,
+        )  # fmt: skip
+        return dataclasses.replace(self, world=self.world.with_victims(victims))
 
 
 # --- schema -------------------------------------------------------------------------------
@@ -409,6 +429,18 @@ def _load_walls(doc: _Doc, world: dict[str, Any], base_dir: Path) -> np.ndarray:
         return generate(kind, seed, **params)
     except ValueError as exc:
         doc.fail(where, str(exc))
+
+
+def _victims(doc: _Doc, value: object, walls: np.ndarray) -> tuple[list[Cell], int | None]:
+    """``world.victims``: a list of cells (fixed placement), or ``{random: N}`` (N drawn per
+    run, after the fleet and sensor are known)."""
+    path: KeyPath = ("world", "victims")
+    if isinstance(value, dict):
+        spec = _mapping(doc, value, path, ("random",), required=("random",))
+        return [], _integer(doc, spec["random"], path + ("random",), lo=1)
+    if value is not None and not isinstance(value, list):
+        doc.fail(path, f"expected a list of cells or {{random: N}}, got {_type_name(value)}")
+    return [_cell(doc, v, path + (i,), walls) for i, v in enumerate(_list(doc, value, path))], None
 
 
 def _hazard(doc: _Doc, value: object, path: KeyPath, walls: np.ndarray) -> Hazard:
@@ -770,10 +802,7 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     )
     walls = _load_walls(doc, world_d, base_dir)
     fleet = _fleet(doc, top["fleet"], walls)
-    victims = [
-        _cell(doc, v, ("world", "victims", i), walls)
-        for i, v in enumerate(_list(doc, world_d["victims"], ("world", "victims")))
-    ]
+    victims, drawn = _victims(doc, world_d["victims"], walls)
     hazards = [
         _hazard(doc, h, ("world", "hazards", i), walls)
         for i, h in enumerate(_list(doc, world_d.get("hazards"), ("world", "hazards")))
@@ -790,6 +819,14 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
         if not reach[v]:
             doc.fail(("world", "victims", i), f"victim {list(v)} is unreachable from every start")
 
+    sensor = _sensor(doc, top.get("sensor"), cell_size_m)
+    planner = _planner(doc, top.get("planner"), base_dir)
+    if drawn is not None:
+        starts = [e.start for e in fleet]
+        try:
+            world = world.with_victims(draw_victims(world, starts, sensor, drawn, planner.seed))
+        except ValueError as exc:
+            doc.fail(("world", "victims", "random"), str(exc))
     network = top.get("network")
     if network is not None:
         network = _endpoint(doc, network, ("network",))
@@ -805,14 +842,15 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
         cell_size_m=cell_size_m,
         fleet=fleet,
         network=network,
-        sensor=_sensor(doc, top.get("sensor"), cell_size_m),
+        sensor=sensor,
         flight=_flight(doc, top.get("flight"), cell_size_m),
         battery=_battery(doc, top.get("battery")),
-        planner=_planner(doc, top.get("planner"), base_dir),
+        planner=planner,
         limits=_limits(doc, top.get("limits")),
         origin=_origin(doc, world_d.get("origin")),
         gps_denied=_boolean(doc, world_d.get("gps_denied", True), ("world", "gps_denied")),
         signing=_signing(doc, top.get("signing"), base_dir),
+        victims_random=drawn,
     )
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import IO
 
 from swarmctl.bench.executors import EXECUTORS, make_executor
-from swarmctl.bench.runs import BenchConfig, chosen_missions, run_bench
+from swarmctl.bench.runs import VICTIM_PLACEMENTS, BenchConfig, chosen_missions, run_bench
 from swarmctl.errors import UserError
 from swarmctl.planning.registry import ALGORITHMS
 
@@ -34,6 +34,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
     parser.add_argument("--max-steps", type=int, help="override every mission's step limit")
+    parser.add_argument(
+        "--victims",
+        choices=VICTIM_PLACEMENTS,
+        default="file",
+        help="victims as the mission file places them, or drawn per run (same count)",
+    )
     parser.add_argument("--json", type=Path, metavar="F", help="write the summary document")
     parser.add_argument("--csv", type=Path, metavar="F", help="write one row per run")
     parser.add_argument("--figures", type=Path, metavar="DIR", help="write coverage PNGs")
@@ -96,6 +102,7 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
         jobs=args.jobs,
         max_steps=args.max_steps,
         qtables=args.qtables,
+        victims=args.victims,
     )
 
 
@@ -110,6 +117,8 @@ def command_line(args: argparse.Namespace) -> str:
         words += ["--max-steps", str(args.max_steps)]
     if args.qtables:
         words += ["--qtables", str(args.qtables)]
+    if args.victims != "file":
+        words += ["--victims", args.victims]
     return shlex.join(words)
 
 

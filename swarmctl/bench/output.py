@@ -36,10 +36,14 @@ def _algorithm_summary(scenario: ScenarioRuns, records: list[RunRecord]) -> Doc:
 
     all_victims = [r.steps_to_all_victims for r in records]
     full_map = [r.steps_to_full_map for r in records]
+    victim_bounds = [_victim_bound(r, lb.steps_to_all_victims) for r in records]
     return {
         "steps_to_first_victim": s([r.steps_to_first_victim for r in records]),
         "steps_to_all_victims": s(all_victims),
         "steps_to_full_map": s(full_map),
+        "moves_to_first_victim": s([r.moves_to_first_victim for r in records]),
+        "moves_to_all_victims": s([r.moves_to_all_victims for r in records]),
+        "moves_to_full_map": s([r.moves_to_full_map for r in records]),
         "explored_at": {
             str(mark): s([r.explored_at(mark) for r in records]) for mark in scenario.explored_marks
         },
@@ -53,10 +57,28 @@ def _algorithm_summary(scenario: ScenarioRuns, records: list[RunRecord]) -> Doc:
         "decisions": s([r.decisions for r in records]),
         "success_rate": sum(r.success for r in records) / len(records) if records else 0.0,
         "ratio_to_bound": {
-            "steps_to_all_victims": s([_ratio(v, lb.steps_to_all_victims) for v in all_victims]),
+            "steps_to_all_victims": s(
+                [_ratio(v, b) for v, b in zip(all_victims, victim_bounds, strict=True)]
+            ),
             "steps_to_full_map": s([_ratio(v, lb.steps_to_full_map) for v in full_map]),
         },
     }
+
+
+def _victim_bound(record: RunRecord, scenario_bound: int | None) -> int | None:
+    """The run's own bound when its victims were drawn for it, else the scenario's."""
+    return scenario_bound if record.bound_all_victims is None else record.bound_all_victims
+
+
+def _scenario_victim_bound(sc: ScenarioRuns) -> float | None:
+    """The scenario's victim bound; for victims drawn per run, the mean of the runs' bounds
+    (every algorithm's run ``r`` has the same victims, so one algorithm's runs suffice)."""
+    if not sc.victims_drawn:
+        return sc.lower_bound.steps_to_all_victims
+    first = sc.records[0].algorithm if sc.records else None
+    bounds = [r.bound_all_victims for r in sc.records if r.algorithm == first]
+    known = [b for b in bounds if b is not None]
+    return sum(known) / len(known) if known and len(known) == len(bounds) else None
 
 
 def summary_doc(result: BenchResult, command: str) -> Doc:
@@ -71,8 +93,9 @@ def summary_doc(result: BenchResult, command: str) -> Doc:
                 "victims": sc.victims,
                 "max_steps": sc.max_steps,
                 "step_duration_s": sc.step_duration_s,
+                "victims_placement": "drawn" if sc.victims_drawn else "fixed",
                 "lower_bound": {
-                    "steps_to_all_victims": sc.lower_bound.steps_to_all_victims,
+                    "steps_to_all_victims": _scenario_victim_bound(sc),
                     "steps_to_full_map": sc.lower_bound.steps_to_full_map,
                 },
                 "results": {
@@ -86,6 +109,7 @@ def summary_doc(result: BenchResult, command: str) -> Doc:
         "runs": config.runs,
         "algorithms": list(config.algorithms),
         "max_steps": config.max_steps,
+        "victims": config.victims,
         "wall_time_s": result.wall_time_s,
         "scenarios": scenarios,
     }
@@ -108,9 +132,11 @@ def _table(doc: Doc, scenarios: list[Doc], multi: bool) -> str:
     marks = scenarios[0]["results"][doc["algorithms"][0]]["explored_at"].keys()
     goal = "Steps for all goals" if multi else "Steps for goal"
     goal_time = "Time to all goals (s)" if multi else "Time to goal (s)"
+    goal_moves = "Moves for all goals" if multi else "Moves for goal"
     head = ["Map"] + (["Agents"] if multi else []) + ["Algorithm"]
     head += [f"Explored @{m}" for m in marks]
-    head += [goal, "Steps to whole map", goal_time, "Time to whole map (s)"]
+    head += [goal, "Steps to whole map", goal_moves, "Moves to whole map"]
+    head += [goal_time, "Time to whole map (s)"]
     head += ["Compute (s)", "Collisions", "Goal ÷ bound", "Map ÷ bound", "Success"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
 
@@ -130,6 +156,7 @@ def _table(doc: Doc, scenarios: list[Doc], multi: bool) -> str:
             ["*lower bound*"]
             + [""] * len(marks)
             + [bound(lb["steps_to_all_victims"]), bound(lb["steps_to_full_map"])]
+            + ["", ""]
             + [bound(lb["steps_to_all_victims"], dt), bound(lb["steps_to_full_map"], dt)]
             + ["", "", "1.00", "1.00", ""],
         )
@@ -139,6 +166,7 @@ def _table(doc: Doc, scenarios: list[Doc], multi: bool) -> str:
                 [alg]
                 + [_fmt(res["explored_at"][m], total) for m in marks]
                 + [_fmt(res["steps_to_all_victims"], total), _fmt(res["steps_to_full_map"], total)]
+                + [_fmt(res["moves_to_all_victims"], total), _fmt(res["moves_to_full_map"], total)]
                 + [_fmt(res["mission_time_s"]["to_all_victims"], total)]
                 + [_fmt(res["mission_time_s"]["to_full_map"], total)]
                 + [_fmt(res["compute_time_s"], total, 2), _fmt(res["collisions"], total, 1)]
@@ -154,9 +182,14 @@ def markdown_tables(doc: Doc) -> str:
     compute time, collisions, ratio to the oracle bound and success rate."""
     single = [s for s in doc["scenarios"] if s["agents"] == 1]
     multi = [s for s in doc["scenarios"] if s["agents"] > 1]
+    drawn = doc.get("victims") == "random" or any(
+        s.get("victims_placement") == "drawn" for s in doc["scenarios"]
+    )
     note = (
         f"mean ± 95 % CI over {doc['runs']} runs (seed {doc['seed']}..); "
-        "(k/n) = only k of n runs reached it, the others are excluded from the mean; "
+        "steps are joint steps, moves the UAVs' moves summed; "
+        + ("victims drawn per run (the bound row: mean of the runs' bounds); " if drawn else "")
+        + "(k/n) = only k of n runs reached it, the others are excluded from the mean; "
         "times are mission (flight) time"
     )
     parts = []
@@ -170,6 +203,7 @@ def markdown_tables(doc: Doc) -> str:
 CSV_FIELDS = (
     "scenario", "agents", "victims", "algorithm", "run", "seed", "steps",
     "steps_to_first_victim", "steps_to_all_victims", "steps_to_full_map",
+    "moves_to_first_victim", "moves_to_all_victims", "moves_to_full_map", "bound_all_victims",
     "explored_at_50", "explored_at_100", "explored_at_200", "reachable_cells",
     "collisions", "revisits", "decisions", "compute_time_s", "mission_time_s",
     "success", "done_reason",
@@ -195,6 +229,10 @@ def write_csv(result: BenchResult, path: Path) -> None:
                         "steps_to_first_victim": r.steps_to_first_victim,
                         "steps_to_all_victims": r.steps_to_all_victims,
                         "steps_to_full_map": r.steps_to_full_map,
+                        "moves_to_first_victim": r.moves_to_first_victim,
+                        "moves_to_all_victims": r.moves_to_all_victims,
+                        "moves_to_full_map": r.moves_to_full_map,
+                        "bound_all_victims": _victim_bound(r, sc.lower_bound.steps_to_all_victims),
                         "explored_at_50": r.explored_at(50),
                         "explored_at_100": r.explored_at(100),
                         "explored_at_200": r.explored_at(200),

@@ -24,13 +24,15 @@ from swarmctl.bench.executors import LocalExecutor, RayExecutor
 from swarmctl.bench.simulate import run_mission
 from swarmctl.errors import UserError
 from swarmctl.mission import Mission, load_mission
-from swarmctl.planning.oracle import lower_bounds
+from swarmctl.planning.oracle import SeenFrom, lower_bounds, victims_bound
 from swarmctl.planning.qtable import load_tables
 from swarmctl.planning.registry import learns, make_planner
 
 #: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
 SINGLE_AGENT_MARKS: tuple[int, int] = (50, 100)
 MULTI_AGENT_MARKS: tuple[int, int] = (100, 200)
+#: Where the victims are: as the mission file says, or drawn per run (``--victims random``).
+VICTIM_PLACEMENTS = ("file", "random")
 #: Chunks per worker: enough to balance uneven runs, few enough to keep pickling small.
 _CHUNKS_PER_JOB = 4
 
@@ -50,6 +52,8 @@ class BenchConfig:
         max_steps: overrides each mission's ``limits.max_steps`` when set.
         qtables: Q-tables (a ``.npz`` file or a directory of them, one per mission name) the
             learning planners start from instead of fresh tables.
+        victims: ``file`` (the mission's placement, which may itself be drawn per run) or
+            ``random`` (every mission's victim count drawn per run from the run's seed).
     """
 
     missions: tuple[Path, ...]
@@ -59,6 +63,11 @@ class BenchConfig:
     jobs: int = 1
     max_steps: int | None = None
     qtables: Path | None = None
+    victims: str = "file"
+
+    def __post_init__(self) -> None:
+        if self.victims not in VICTIM_PLACEMENTS:
+            raise ValueError(f"victims must be one of {VICTIM_PLACEMENTS}, got {self.victims!r}")
 
     def qtables_for(self, mission: Mission) -> Path | None:
         """Tables the learners start from on ``mission``: the file ``qtables``, or
@@ -72,7 +81,9 @@ class BenchConfig:
 class RunRecord:
     """The outcome of one run, as small as the statistics and figures need.
 
-    Step counts are joint steps; ``None`` means the run did not reach that point.
+    ``steps_*`` are joint steps, ``moves_*`` the moves of all UAVs summed up to the same
+    point; ``None`` means the run did not reach that point. ``bound_all_victims`` is the
+    oracle's bound for this run's victims.
     """
 
     algorithm: str
@@ -82,6 +93,9 @@ class RunRecord:
     steps_to_first_victim: int | None
     steps_to_all_victims: int | None
     steps_to_full_map: int | None
+    moves_to_first_victim: int | None
+    moves_to_all_victims: int | None
+    moves_to_full_map: int | None
     explored_curve: np.ndarray  # int32, known-free cells after each joint step, [0] = start
     reachable_cells: int
     collisions: int
@@ -91,6 +105,7 @@ class RunRecord:
     mission_time_s: float
     success: bool
     done_reason: str
+    bound_all_victims: int | None
 
     def explored_at(self, step: int) -> int:
         """Known-free cells after ``step`` joint steps (the final value if the run ended first)."""
@@ -99,7 +114,8 @@ class RunRecord:
 
 @dataclass(frozen=True)
 class LowerBound:
-    """The oracle's lower bounds in joint steps (None where the oracle gives none)."""
+    """The oracle's lower bounds in joint steps (None where the oracle gives none; for victims
+    drawn per run, the bound is per run: :attr:`RunRecord.bound_all_victims`)."""
 
     steps_to_all_victims: int | None
     steps_to_full_map: int | None
@@ -117,6 +133,7 @@ class ScenarioRuns:
     step_duration_s: float
     lower_bound: LowerBound
     records: tuple[RunRecord, ...]
+    victims_drawn: bool = False
 
     @property
     def explored_marks(self) -> tuple[int, int]:
@@ -138,14 +155,30 @@ class BenchResult:
 
 
 @lru_cache(maxsize=32)
-def _mission(path: str, max_steps: int | None) -> Mission:
-    """A mission loaded once per process, with the step limit overridden when asked."""
+def _mission(path: str, max_steps: int | None, victims: str = "file") -> Mission:
+    """A mission loaded once per process, with the step limit overridden and the victims drawn
+    per run when asked."""
     mission = load_mission(path)
+    if victims == "random":
+        mission = mission.with_random_victims()
     if max_steps is not None:
         mission = dataclasses.replace(
             mission, limits=dataclasses.replace(mission.limits, max_steps=max_steps)
         )
     return mission
+
+
+@lru_cache(maxsize=8)
+def _seen_from(path: str, max_steps: int | None, victims: str) -> SeenFrom:
+    """The oracle's view of one mission's map, for the victim bound of each drawn placement."""
+    mission = _mission(path, max_steps, victims)
+    return SeenFrom(mission.world.blocked, list(mission.starts.values()), mission.sensor)
+
+
+def _run_bound(path: str, max_steps: int | None, victims: str, cells: tuple) -> int | None:
+    mission = _mission(path, max_steps, victims)
+    seen = _seen_from(path, max_steps, victims)
+    return victims_bound(seen, list(mission.starts.values()), list(cells))
 
 
 def _run_chunk(
@@ -155,10 +188,11 @@ def _run_chunk(
     runs: tuple[int, ...],
     seed0: int,
     qtables: str | None = None,
+    victims: str = "file",
 ) -> list[RunRecord]:
     """Worker entry point: runs ``runs`` of one mission with one algorithm (a learner starting
     from the tables in ``qtables`` when given)."""
-    mission = _mission(path, max_steps)
+    mission = _mission(path, max_steps, victims)
     params = _params(mission, algorithm)
     if qtables is not None and learns(algorithm):
         spec = dataclasses.replace(mission.planner, qtable_in=Path(qtables), qtable_out=None)
@@ -175,6 +209,9 @@ def _run_chunk(
                 steps_to_first_victim=res.steps_to_first_victim,
                 steps_to_all_victims=res.steps_to_all_victims,
                 steps_to_full_map=res.steps_to_full_map,
+                moves_to_first_victim=res.moves_to_first_victim,
+                moves_to_all_victims=res.moves_to_all_victims,
+                moves_to_full_map=res.moves_to_full_map,
                 explored_curve=np.asarray(res.explored_curve, dtype=np.int32),
                 reachable_cells=res.reachable_cells,
                 collisions=res.collisions,
@@ -184,6 +221,9 @@ def _run_chunk(
                 mission_time_s=res.mission_time_s,
                 success=bool(res.success),
                 done_reason=str(res.done_reason),
+                bound_all_victims=_run_bound(path, max_steps, victims, res.victim_cells)
+                if mission.victims_random
+                else None,
             )
         )
     return out
@@ -211,9 +251,14 @@ def _checked_tables(config: BenchConfig, mission: Mission) -> str | None:
     return str(path)
 
 
-def _mission_bound(path: str, max_steps: int | None) -> LowerBound:
-    """Worker entry point: the oracle's lower bounds of one mission."""
-    return _lower_bound(_mission(path, max_steps))
+def _mission_bound(path: str, max_steps: int | None, victims: str = "file") -> LowerBound:
+    """Worker entry point: the oracle's lower bounds of one mission (no victim bound when the
+    victims are drawn per run: each run has its own)."""
+    mission = _mission(path, max_steps, victims)
+    bound = _lower_bound(mission)
+    if mission.victims_random:
+        return dataclasses.replace(bound, steps_to_all_victims=None)
+    return bound
 
 
 def _chunks(config: BenchConfig, costs: list[float]) -> list[tuple[int, str, tuple[int, ...]]]:
@@ -254,18 +299,19 @@ def run_bench(
             progress(done, total)
 
     paths = [str(p) for p in config.missions]
-    costs = [_cost(_mission(p, config.max_steps)) for p in paths]
-    for p in paths:  # parameter mistakes surface here as one line, not from a worker
+    missions = [_mission_of(config, p) for p in paths]
+    costs = [_cost(m) for m in missions]
+    for mission in missions:  # parameter mistakes surface here as one line, not from a worker
         for alg in config.algorithms:
-            make_planner(alg, _params(_mission(p, config.max_steps), alg), config.seed)
-    tables = [_checked_tables(config, _mission(p, config.max_steps)) for p in paths]
+            make_planner(alg, _params(mission, alg), config.seed)
+    tables = [_checked_tables(config, m) for m in missions]
     work = [
-        (m, alg, (paths[m], config.max_steps, alg, runs, config.seed, tables[m]))
+        (m, alg, (paths[m], config.max_steps, alg, runs, config.seed, tables[m], config.victims))
         for m, alg, runs in _chunks(config, costs)
     ]
     # the oracle's bounds go to the executor too, so they are computed while the runs are
     tasks = [(_run_chunk, args) for _, _, args in work]
-    tasks += [(_mission_bound, (p, config.max_steps)) for p in paths]
+    tasks += [(_mission_bound, (p, config.max_steps, config.victims)) for p in paths]
     bounds: list[LowerBound | None] = [None] * len(paths)
     owned = executor is None
     executor = LocalExecutor(config.jobs) if executor is None else executor
@@ -280,7 +326,7 @@ def run_bench(
             executor.close()
     scenarios = []
     for m, path in enumerate(paths):
-        mission = _mission(path, config.max_steps)
+        mission = missions[m]
         records: list[RunRecord] = []
         for algorithm in config.algorithms:
             records.extend(sorted(results[(m, algorithm)], key=lambda r: r.run))
@@ -294,9 +340,18 @@ def run_bench(
                 step_duration_s=mission.step_duration_s,
                 lower_bound=bounds[m],  # type: ignore[arg-type]
                 records=tuple(records),
+                victims_drawn=mission.victims_random is not None,
             )
         )
     return BenchResult(config, tuple(scenarios), time.perf_counter() - t0)
+
+
+def _mission_of(config: BenchConfig, path: str) -> Mission:
+    """One mission as ``config`` runs it (a one-line UserError if its victims cannot be drawn)."""
+    try:
+        return _mission(path, config.max_steps, config.victims)
+    except ValueError as exc:
+        raise UserError(f"--victims random: {path}: {exc}") from None
 
 
 def suite_dir() -> Path:

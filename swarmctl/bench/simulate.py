@@ -35,6 +35,9 @@ class RunResult:
     steps_to_first_victim: int | None
     steps_to_all_victims: int | None
     steps_to_full_map: int | None
+    moves_to_first_victim: int | None  # the same points in moves summed over the UAVs
+    moves_to_all_victims: int | None
+    moves_to_full_map: int | None
     explored_curve: list[int]  # known-free cells after each joint step (index 0 = after start)
     reachable_cells: int
     collisions: int
@@ -44,6 +47,7 @@ class RunResult:
     mission_time_s: float  # steps * mission.step_duration_s
     success: bool  # all victims found within max_steps
     done_reason: str
+    victim_cells: tuple[Cell, ...] = ()  # where this run's victims were (drawn per run or not)
     trace: list[tuple[int, str, Cell, Cell]] | None = None
 
 
@@ -120,6 +124,7 @@ def run_mission(
     engine.start({a: world.observe(starts[a], 0.0, sensor) for a in agents})
     spent += clock() - t0
     curve = [engine.explored_cells]
+    moved = [0]  # moves summed over the UAVs after each joint step (holds are not moves)
     first_victim: int | None = 0 if engine.found_victims else None
     decisions = 0
     while not engine.done:
@@ -136,14 +141,20 @@ def run_mission(
         engine.advance(observations)
         spent += clock() - t0
         curve.append(engine.explored_cells)
+        moved.append(sum(engine.moves_by_agent.values()))
         if first_victim is None and engine.found_victims:
             first_victim = engine.step
 
     n_victims = len(world.victims)
     all_found = len(engine.found_victims) >= n_victims
     steps_all = max((s for _, s in engine.found_victims.values()), default=0) if all_found else None
+    steps_full = engine.step if engine.done_reason == "explored" else None
     if spec.qtable_out is not None:
         planner.save(spec.qtable_out)
+
+    def moves_at(step: int | None) -> int | None:
+        return None if step is None else moved[step]
+
     return RunResult(
         scenario=mission.name,
         algorithm=spec.algorithm,
@@ -153,7 +164,10 @@ def run_mission(
         steps=engine.step,
         steps_to_first_victim=first_victim,
         steps_to_all_victims=steps_all,
-        steps_to_full_map=engine.step if engine.done_reason == "explored" else None,
+        steps_to_full_map=steps_full,
+        moves_to_first_victim=moves_at(first_victim),
+        moves_to_all_victims=moves_at(steps_all),
+        moves_to_full_map=moves_at(steps_full),
         explored_curve=curve,
         reachable_cells=int(world.reachable(list(starts.values())).sum()),
         collisions=engine.collisions,
@@ -163,5 +177,6 @@ def run_mission(
         mission_time_s=engine.step * dt,
         success=all_found,
         done_reason=engine.done_reason,
+        victim_cells=world.victims,
         trace=list(engine.trace) if keep_trace else None,
     )

@@ -8,6 +8,11 @@ guide route (the frontier path the navigator keeps). The exploratory action is w
 variants apart: a uniformly random admissible action (``iql``) or the first step toward the GWO
 target (``gwo-iql``).
 
+The learner draws from its own stream per UAV (``[seed, agent index, LEARNING_STREAM]``: the
+epsilon draw, greedy ties, iql's random action), apart from the guide's ``[seed, agent index]``
+that the GWO search draws from, so ``gwo`` and ``gwo-iql`` see the same GWO draws and differ
+only by what the learner does.
+
 Unseen pairs start at ``q_init``, by default ``-eta / (1 - gamma)``: the value of stepping
 forever with the step penalty, which is a fixed point of Eq. 21 for the plain -1 steps. So the
 table changes only where something informative happened (a victim, a refused move, a failure)
@@ -30,6 +35,9 @@ from swarmctl.planning.qtable import QTable, load_tables, save_tables
 from swarmctl.planning.reward import RewardParams
 from swarmctl.planning.view import PlannerView
 from swarmctl.wire.grid import N_ACTIONS, action_between, apply_action
+
+#: third word of the learner's seed: "lrn" in ASCII
+LEARNING_STREAM = 0x6C726E
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,7 @@ class QLearningPlanner(FrontierPlanner):
         super().__init__(params, seed)
         self.tables: dict[str, QTable] = {}
         self.steps: dict[str, int] = {}
+        self.learning_rngs: dict[str, np.random.Generator] = {}
         self._last: dict[str, tuple[int, int]] = {}
         self._loaded: tuple[str, dict[str, np.ndarray], dict[str, int]] | None = None
 
@@ -75,6 +84,9 @@ class QLearningPlanner(FrontierPlanner):
 
     def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
         super().reset(shape, agents, n_victims)
+        self.learning_rngs = {
+            a: np.random.default_rng([self.seed, i, LEARNING_STREAM]) for i, a in enumerate(agents)
+        }
         n_cells = shape[0] * shape[1]
         self._last.clear()
         old = dict(self.tables)
@@ -103,7 +115,7 @@ class QLearningPlanner(FrontierPlanner):
         frac = min(1.0, self.steps[agent] / p.epsilon_decay_steps)
         return p.epsilon_start + (p.epsilon_end - p.epsilon_start) * frac
 
-    def explore(self, agent: str, admissible: list[int], guide: int) -> int:
+    def explore(self, agent: str, view: PlannerView, admissible: list[int], guide: int) -> int:
         raise NotImplementedError
 
     def propose(self, view: PlannerView) -> dict[str, int]:
@@ -123,9 +135,9 @@ class QLearningPlanner(FrontierPlanner):
                     admissible.append(a)
             table = self.tables[agent]
             s = table.state(belief.graph.index(here), found)
-            rng = self.rngs[agent]
+            rng = self.learning_rngs[agent]
             if rng.random() < self.epsilon(agent):
-                action = self.explore(agent, admissible, guide)
+                action = self.explore(agent, view, admissible, guide)
             else:
                 best = table.best_actions(s, admissible)
                 action = guide if guide in best else best[int(rng.integers(len(best)))]

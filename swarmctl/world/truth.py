@@ -58,6 +58,10 @@ class World:
         state["_observations"] = {}
         return state
 
+    def with_victims(self, victims: Sequence[Cell]) -> World:
+        """The same map and hazards with other victims (a per-run draw)."""
+        return World(self.blocked, victims, self.hazards.hazards, self.cell_size_m)
+
     def blocked_at(self, t_s: float) -> np.ndarray:
         """Walls, collapsed and burning cells at ``t_s``: one read-only array per map version."""
         return self._blocked_version(self.hazards.version_at(t_s))

@@ -22,6 +22,9 @@ def record(
         steps_to_first_victim=goal,
         steps_to_all_victims=goal,
         steps_to_full_map=full,
+        moves_to_first_victim=None if goal is None else 2 * goal,
+        moves_to_all_victims=None if goal is None else 2 * goal,
+        moves_to_full_map=None if full is None else 2 * full,
         explored_curve=np.asarray(curve, dtype=np.int32),
         reachable_cells=max(curve),
         collisions=run,
@@ -31,6 +34,7 @@ def record(
         mission_time_s=steps * 2.0,
         success=full is not None,
         done_reason="explored" if full is not None else "max_steps",
+        bound_all_victims=None,
     )
 
 

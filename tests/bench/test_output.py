@@ -17,12 +17,16 @@ def test_summary_document_has_the_documented_schema(known_result):
     assert doc["runs"] == 2 and doc["command"] == "swarmctl bench x.yaml"
     for sc in doc["scenarios"]:
         assert {"name", "agents", "victims", "lower_bound", "results"} <= sc.keys()
+        assert sc["victims_placement"] == "fixed"
         assert sc["lower_bound"].keys() == {"steps_to_all_victims", "steps_to_full_map"}
         assert sc["results"].keys() == {"random", "gwo"}
         for res in sc["results"].values():
             for key in (
                 "steps_to_all_victims",
                 "steps_to_full_map",
+                "moves_to_first_victim",
+                "moves_to_all_victims",
+                "moves_to_full_map",
                 "compute_time_s",
                 "collisions",
                 "revisits",
@@ -48,6 +52,7 @@ def test_unreached_metrics_are_excluded_and_early_runs_keep_final_coverage(known
     assert rnd["mission_time_s"]["to_all_victims"]["mean"] == pytest.approx(40.0)  # 20 x 2 s
     assert rnd["ratio_to_bound"]["steps_to_all_victims"]["mean"] == pytest.approx(2.0)  # 20 / 10
     assert solo["gwo"]["steps_to_all_victims"]["mean"] == pytest.approx(40.0)
+    assert solo["gwo"]["moves_to_all_victims"]["mean"] == pytest.approx(80.0)  # the records' 2x
     assert solo["gwo"]["steps_to_full_map"] == {"mean": None, "ci95": None, "runs": 0}
 
 
@@ -58,16 +63,18 @@ def test_markdown_has_paper_tables_for_single_and_multi_agent(known_result):
     header2 = next(line for line in t2.splitlines() if line.startswith("| Map"))
     cols1 = [c.strip() for c in header1.strip("|").split("|")]
     cols2 = [c.strip() for c in header2.strip("|").split("|")]
-    assert cols1[:7] == [
+    assert cols1[:9] == [
         "Map",
         "Algorithm",
         "Explored @50",
         "Explored @100",
         "Steps for goal",
         "Steps to whole map",
+        "Moves for goal",
+        "Moves to whole map",
         "Time to goal (s)",
     ]
-    assert cols2[:8] == [
+    assert cols2[:10] == [
         "Map",
         "Agents",
         "Algorithm",
@@ -75,6 +82,8 @@ def test_markdown_has_paper_tables_for_single_and_multi_agent(known_result):
         "Explored @200",
         "Steps for all goals",
         "Steps to whole map",
+        "Moves for all goals",
+        "Moves to whole map",
         "Time to all goals (s)",
     ]
     assert {"Collisions", "Map ÷ bound", "Success"} <= set(cols1)

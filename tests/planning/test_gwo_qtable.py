@@ -6,6 +6,9 @@ import pytest
 from swarmctl.errors import UserError
 from swarmctl.planning.grey_wolf import a_coefficient, coefficients, gwo_step, optimize
 from swarmctl.planning.qtable import QTable, load_tables, save_tables
+from swarmctl.planning.registry import make_planner
+
+from .conftest import drive
 
 
 def test_a_falls_linearly_from_two_to_zero():
@@ -98,3 +101,22 @@ def test_q_tables_round_trip_and_bad_files_are_user_errors(tmp_path):
     (tmp_path / "bad.npz").write_text("nope")
     with pytest.raises(UserError, match="bad.npz"):
         load_tables(tmp_path / "bad.npz")
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_one_uav_fresh_gwo_iql_takes_gwos_decisions(maze, seed):
+    """Separate streams: with one UAV nothing is refused, so a fresh table never prefers an
+    action and gwo-iql (GWO consulted per target) must decide exactly as gwo."""
+    starts = {"a": (1, 1)}
+    assert drive(maze, starts, "gwo-iql", seed).trace == drive(maze, starts, "gwo", seed).trace
+
+
+def test_per_action_consult_searches_again_at_exploratory_actions(maze):
+    starts = {"a": (1, 1)}
+    always = {"consult": "per-action", "epsilon_start": 1.0, "epsilon_end": 1.0}
+    per_action = drive(maze, starts, "gwo-iql", 0, params=always)
+    per_target = drive(maze, starts, "gwo-iql", 0, params={**always, "consult": "per-target"})
+    assert per_action.trace != per_target.trace
+    assert per_action.done_reason == per_target.done_reason == "explored"
+    with pytest.raises(UserError, match=r"planner\.params\.consult"):
+        make_planner("gwo-iql", {"consult": "sometimes"})

@@ -4,6 +4,12 @@ first step toward the target found by the GWO target search, which also breaks g
 ``guide: coordinated`` replaces that target by the fleet-wide assignment of the
 ``coordinated`` planner (:mod:`swarmctl.planning.coordination`), so that the paper's learner
 can be measured with a strong guide; the default ``gwo`` is the paper's method.
+
+``consult`` says when the guide is asked. ``per-target`` (default): when the UAV's route ends
+(its target seen, refused, blacklisted), so an exploratory action is the next step of the
+route the guide chose then. ``per-action``: Algorithm 1, line 6 read literally: every
+exploratory action asks the guide again from where the UAV is (a new GWO search), and the UAV
+takes the first step toward that answer, which becomes its route.
 """
 
 from __future__ import annotations
@@ -17,8 +23,10 @@ from swarmctl.planning.learner import IQLParams, QLearningPlanner
 from swarmctl.planning.navigation import Goal
 from swarmctl.planning.params import require
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import action_between
 
 GUIDES = ("gwo", "coordinated")
+CONSULTS = ("per-target", "per-action")
 
 
 @dataclass(frozen=True)
@@ -28,10 +36,18 @@ class GWOIQLParams(IQLParams, GWOTargetParams):
 
     guide: str = "gwo"
     """``gwo`` (the paper) or ``coordinated`` (the coordinated planner's targets)."""
+    consult: str = "per-target"
+    """``per-target`` (the guide picks a target when the route ends) or ``per-action`` (it is
+    asked again at every exploratory action, Algorithm 1 line 6)."""
 
     def __post_init__(self) -> None:
         self.check()
         require(self.guide in GUIDES, "guide", f"expected gwo or coordinated, got {self.guide!r}")
+        require(
+            self.consult in CONSULTS,
+            "consult",
+            f"expected per-target or per-action, got {self.consult!r}",
+        )
 
 
 class GWOIQL(QLearningPlanner):
@@ -60,5 +76,11 @@ class GWOIQL(QLearningPlanner):
         targets = self.nav.other_targets(agent)
         return choose_gwo(self.params, view, agent, goals, targets, self.rngs[agent])
 
-    def explore(self, agent: str, admissible: list[int], guide: int) -> int:
-        return guide
+    def explore(self, agent: str, view: PlannerView, admissible: list[int], guide: int) -> int:
+        if self.params.consult == "per-target":
+            return guide
+        self.nav.drop(agent)
+        here = view.positions[agent]
+        return action_between(
+            here, self.nav.next_cell(agent, view, self.choose, self.candidates, self.slack)
+        )

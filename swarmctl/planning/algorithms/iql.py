@@ -23,5 +23,5 @@ class IQL(QLearningPlanner):
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         return 0
 
-    def explore(self, agent: str, admissible: list[int], guide: int) -> int:
-        return admissible[int(self.rngs[agent].integers(len(admissible)))]
+    def explore(self, agent: str, view: PlannerView, admissible: list[int], guide: int) -> int:
+        return admissible[int(self.learning_rngs[agent].integers(len(admissible)))]
