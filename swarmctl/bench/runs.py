@@ -27,6 +27,7 @@ from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.oracle import SeenFrom, lower_bounds, victims_bound
 from swarmctl.planning.qtable import load_tables
 from swarmctl.planning.registry import learns, make_planner
+from swarmctl.wire.grid import Cell
 
 #: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
 SINGLE_AGENT_MARKS: tuple[int, int] = (50, 100)
@@ -175,7 +176,10 @@ def _seen_from(path: str, max_steps: int | None, victims: str) -> SeenFrom:
     return SeenFrom(mission.world.blocked, list(mission.starts.values()), mission.sensor)
 
 
-def _run_bound(path: str, max_steps: int | None, victims: str, cells: tuple) -> int | None:
+def _run_bound(
+    path: str, max_steps: int | None, victims: str, cells: tuple[Cell, ...]
+) -> int | None:
+    """The oracle's victim bound for one run's drawn victims."""
     mission = _mission(path, max_steps, victims)
     seen = _seen_from(path, max_steps, victims)
     return victims_bound(seen, list(mission.starts.values()), list(cells))

@@ -31,6 +31,9 @@ METRICS = (
     "steps_to_first_victim",
     "steps_to_all_victims",
     "steps_to_full_map",
+    "moves_to_first_victim",
+    "moves_to_all_victims",
+    "moves_to_full_map",
     "collisions",
     "revisits",
     "success",
@@ -48,8 +51,11 @@ def _base_mission(world: str, kind: str, agents: int | None, victims: int) -> Mi
     return world_mission(source, agents=agents or 4, victims=victims)
 
 
-def point_mission(point: Point, victims: int, max_steps: int | None) -> Mission:
-    """The mission of a grid point: fleet cut to ``agents`` UAVs, sensor range replaced."""
+def point_mission(
+    point: Point, victims: int, max_steps: int | None, placement: str = "file"
+) -> Mission:
+    """The mission of a grid point: fleet cut to ``agents`` UAVs, sensor range replaced,
+    victims drawn per run when ``placement`` is ``random``."""
     world = point.world if isinstance(point.world, str) else json.dumps(point.world, sort_keys=True)
     try:
         mission = _base_mission(world, point.world_kind, point.agents, victims)
@@ -67,14 +73,24 @@ def point_mission(point: Point, victims: int, max_steps: int | None) -> Mission:
     if max_steps is not None:
         limits = dataclasses.replace(mission.limits, max_steps=max_steps)
         mission = dataclasses.replace(mission, limits=limits)
+    if placement == "random":
+        try:
+            mission = mission.with_random_victims()
+        except ValueError as exc:
+            raise UserError(f"victim_placement: {mission.name}: {exc}") from None
     return mission
 
 
 def sweep_run(
-    point: Point, victims: int, max_steps: int | None, stop_when: str, seed: int
+    point: Point,
+    victims: int,
+    max_steps: int | None,
+    stop_when: str,
+    seed: int,
+    placement: str = "file",
 ) -> dict[str, Any]:
     """Worker entry point: one run of one grid point."""
-    mission = point_mission(point, victims, max_steps)
+    mission = point_mission(point, victims, max_steps, placement)
     own = mission.planner.params if point.algorithm == mission.planner.algorithm else {}
     params = {**own, **point.params}  # as bench: a mission's own planner keeps its parameters
     r = run_mission(mission, point.algorithm, seed, params, stop_when=stop_when)
@@ -109,14 +125,17 @@ def run_sweep(
     runs_file = out / "runs.jsonl"
     done = _read_done(runs_file, spec.digest)
     for point in spec.points:  # every mistake in the grid shows here, before any run
-        point_mission(point, spec.victims, spec.max_steps)
+        point_mission(point, spec.victims, spec.max_steps, spec.victim_placement)
     todo = [(p, r) for p in spec.points for r in range(spec.runs) if (p.key, r) not in done]
     if done and progress is not None:
         print(
             f"sweep: resuming, {len(done)} of {spec.total_runs} runs already done", file=sys.stderr
         )
     tasks = [
-        (sweep_run, (p, spec.victims, spec.max_steps, spec.stop_when, spec.seed + r))
+        (
+            sweep_run,
+            (p, spec.victims, spec.max_steps, spec.stop_when, spec.seed + r, spec.victim_placement),
+        )
         for p, r in todo
     ]
     with runs_file.open("a", encoding="utf-8") as f:

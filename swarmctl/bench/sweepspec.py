@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from swarmctl.bench.runs import VICTIM_PLACEMENTS
 from swarmctl.errors import UserError
 from swarmctl.planning.engine import STOP_WHEN
 from swarmctl.planning.registry import ALGORITHMS, make_planner
@@ -34,6 +35,7 @@ _KEYS = (
     "seed",
     "max_steps",
     "stop_when",
+    "victim_placement",
 )
 
 
@@ -83,6 +85,7 @@ class SweepSpec:
     seed: int
     max_steps: int | None
     stop_when: str
+    victim_placement: str  # "file" or "random" (missions: each one's victims drawn per run)
     digest: str  # of the normalised spec: a resumed sweep must be the same sweep
 
     @property
@@ -191,6 +194,13 @@ def load_sweep(path: str | Path) -> SweepSpec:
     stop_when = doc.get("stop_when", "explored")
     if stop_when not in STOP_WHEN:
         _fail(source, "stop_when", f"expected one of {', '.join(STOP_WHEN)}, got {stop_when!r}")
+    placement = doc.get("victim_placement", "file")
+    if placement not in VICTIM_PLACEMENTS:
+        _fail(
+            source,
+            "victim_placement",
+            f"expected one of {', '.join(VICTIM_PLACEMENTS)}, got {placement!r}",
+        )
     points = tuple(
         Point(w, kind, a, p, n, None if r is None else float(r))
         for (w, kind), a, p, n, r in itertools.product(worlds, algorithms, grid, sizes, ranges)
@@ -202,6 +212,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         seed=_int(source, doc, "seed", 0, 0),
         max_steps=_int(source, doc, "max_steps", None, 1),
         stop_when=stop_when,
+        victim_placement=placement,
     )
     digest = hashlib.sha256(
         json.dumps([spec, [p.key for p in points]], sort_keys=True).encode()

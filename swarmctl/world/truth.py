@@ -12,7 +12,7 @@ import numpy as np
 
 from swarmctl.planning.paths import UNREACHABLE, distance_field
 from swarmctl.wire.grid import Cell, in_bounds
-from swarmctl.wire.sensor import Observation, SensorModel, observed_cells, scan
+from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells, scan
 from swarmctl.world.hazards import Hazard, HazardSchedule
 
 
@@ -50,17 +50,24 @@ class World:
         self._victim_cells = frozenset(self.victims)
         self._blocked_by_version: dict[int, np.ndarray] = {}
         self._observations: dict[tuple[Cell, int, SensorModel, float], Observation] = {}
+        self._scans: dict[tuple[Cell, int, SensorModel, float], tuple[Scan, frozenset[Cell]]] = {}
 
     def __getstate__(self) -> dict[str, object]:
         """Pickle without the caches (bench ships worlds to worker processes)."""
         state = self.__dict__.copy()
         state["_blocked_by_version"] = {}
         state["_observations"] = {}
+        state["_scans"] = {}
         return state
 
     def with_victims(self, victims: Sequence[Cell]) -> World:
-        """The same map and hazards with other victims (a per-run draw)."""
-        return World(self.blocked, victims, self.hazards.hazards, self.cell_size_m)
+        """The same map and hazards with other victims (a per-run draw). The scans do not
+        depend on the victims, so the new world shares this one's scan cache: a bench worker
+        drawing victims for every run scans each cell once, as it does with fixed victims."""
+        world = World(self.blocked, victims, self.hazards.hazards, self.cell_size_m)
+        world._blocked_by_version = self._blocked_by_version
+        world._scans = self._scans
+        return world
 
     def blocked_at(self, t_s: float) -> np.ndarray:
         """Walls, collapsed and burning cells at ``t_s``: one read-only array per map version."""
@@ -92,20 +99,24 @@ class World:
         key = (cell, version, sensor, scale)
         obs = self._observations.get(key)
         if obs is None:
-            obs = self._perceive(cell, self._blocked_version(version), sensor, scale)
+            s, seen = self._scan(key, self._blocked_version(version))
+            victims = tuple(v for v in self.victims if v in seen)
+            obs = Observation(cell=(int(cell[0]), int(cell[1])), scan=s, victims=victims)
             self._observations[key] = obs
         return obs
 
-    def _perceive(
-        self, cell: Cell, blocked: np.ndarray, sensor: SensorModel, scale: float
-    ) -> Observation:
-        s = scan(blocked, cell, sensor, scale)
-        victims: tuple[Cell, ...] = ()
-        if self._victim_cells:
+    def _scan(
+        self, key: tuple[Cell, int, SensorModel, float], blocked: np.ndarray
+    ) -> tuple[Scan, frozenset[Cell]]:
+        """The range scan at ``key``'s cell and the free cells it shows (cached, victim-free)."""
+        cached = self._scans.get(key)
+        if cached is None:
+            cell, _, sensor, scale = key
+            s = scan(blocked, cell, sensor, scale)
             free, _ = observed_cells(cell, s, sensor, self.shape)
-            seen = {(int(r), int(c)) for r, c in free}
-            victims = tuple(v for v in self.victims if v in seen)
-        return Observation(cell=(int(cell[0]), int(cell[1])), scan=s, victims=victims)
+            cached = (s, frozenset((int(r), int(c)) for r, c in free))
+            self._scans[key] = cached
+        return cached
 
     def reachable(self, starts: Sequence[Cell], t_s: float = 0.0) -> np.ndarray:
         """Cells reachable from any start on the map of ``t_s`` (starts on blocked cells reach

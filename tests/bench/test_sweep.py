@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import signal
 import subprocess
@@ -84,6 +85,24 @@ def test_worlds_fleet_sizes_sensor_ranges_and_params_make_the_grid(tmp_path):
     assert {s["params"] for s in summary} == {'{"alpha": 0.1}', '{"alpha": 0.5}'}
 
 
+def test_drawn_victims_in_a_sweep_are_benchs_drawn_victims(tmp_path):
+    out = tmp_path / "out"
+    grid = _grid(tmp_path, "victim_placement: random\n")
+    assert main(["sweep", str(grid), "--out", str(out), "--jobs", "1"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    config = BenchConfig(
+        missions=(QUICK,), algorithms=("gwo-iql", "cme"), runs=3, seed=4, victims="random"
+    )
+    bench = run_bench(config)
+    want = [(r.algorithm, r.seed, r.steps_to_all_victims, r.moves_to_all_victims)
+            for r in bench.scenarios[0].records]  # fmt: skip
+    got = [(r["algorithm"], r["seed"], r["steps_to_all_victims"], r["moves_to_all_victims"])
+           for r in doc["runs"]]  # fmt: skip
+    assert got == want
+    fixed = run_bench(dataclasses.replace(config, victims="file"))
+    assert [r.steps_to_all_victims for r in fixed.scenarios[0].records] != [w[2] for w in want]
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
@@ -95,6 +114,7 @@ def test_worlds_fleet_sizes_sensor_ranges_and_params_make_the_grid(tmp_path):
         (f"missions: [{QUICK}]\nruns: 0\n", "runs: expected an integer >= 1"),
         ("worlds: [{kind: cave}]\n", "worlds[0].kind"),
         ("missions: [a, b\n", "YAML syntax error"),
+        (f"missions: [{QUICK}]\nvictim_placement: moved\n", "victim_placement: expected one of"),
     ],
 )
 def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, text, message):

@@ -117,3 +117,14 @@ def test_observable_cells_leave_out_cells_a_hazard_will_block():
     b[1, 1:9] = False
     w = World(b, victims=[], hazards=[Fire((1, 8), 100.0, 1.0, 1)])
     assert w.observable_cells([(1, 1)], SENSOR).sum() == 6
+
+
+def test_with_victims_shares_the_scans_not_the_victims():
+    w = World(room(), victims=[(4, 2)])
+    first = w.observe((4, 3), 0.0, SENSOR)
+    moved = w.with_victims([(4, 1)])
+    other = moved.observe((4, 3), 0.0, SENSOR)
+    assert other.scan is first.scan  # one scan per cell for both worlds
+    assert first.victims == ((4, 2),) and other.victims == ((4, 1),)
+    assert w.observe((4, 3), 0.0, SENSOR).victims == ((4, 2),)
+    assert moved.with_victims([]).observe((4, 3), 0.0, SENSOR).victims == ()
