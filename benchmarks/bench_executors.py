@@ -27,6 +27,7 @@ def _records(result):
             d = dataclasses.asdict(r)
             d.pop("compute_time_s")
             d["explored_curve"] = d["explored_curve"].tolist()
+            d["moves_curve"] = d["moves_curve"].tolist()
             out.append(d)
     return out
 

@@ -47,6 +47,10 @@ def _algorithm_summary(scenario: ScenarioRuns, records: list[RunRecord]) -> Doc:
         "explored_at": {
             str(mark): s([r.explored_at(mark) for r in records]) for mark in scenario.explored_marks
         },
+        "explored_at_moves": {
+            str(mark): s([r.explored_after_moves(mark) for r in records])
+            for mark in scenario.explored_marks
+        },
         "mission_time_s": {
             "to_all_victims": seconds(all_victims),
             "to_full_map": seconds(full_map),
@@ -135,6 +139,7 @@ def _table(doc: Doc, scenarios: list[Doc], multi: bool) -> str:
     goal_moves = "Moves for all goals" if multi else "Moves for goal"
     head = ["Map"] + (["Agents"] if multi else []) + ["Algorithm"]
     head += [f"Explored @{m}" for m in marks]
+    head += [f"Explored @{m} moves" for m in marks] if multi else []
     head += [goal, "Steps to whole map", goal_moves, "Moves to whole map"]
     head += [goal_time, "Time to whole map (s)"]
     head += ["Compute (s)", "Collisions", "Goal ÷ bound", "Map ÷ bound", "Success"]
@@ -154,7 +159,7 @@ def _table(doc: Doc, scenarios: list[Doc], multi: bool) -> str:
         row(
             sc,
             ["*lower bound*"]
-            + [""] * len(marks)
+            + [""] * len(marks) * (2 if multi else 1)
             + [bound(lb["steps_to_all_victims"]), bound(lb["steps_to_full_map"])]
             + ["", ""]
             + [bound(lb["steps_to_all_victims"], dt), bound(lb["steps_to_full_map"], dt)]
@@ -165,6 +170,7 @@ def _table(doc: Doc, scenarios: list[Doc], multi: bool) -> str:
                 sc,
                 [alg]
                 + [_fmt(res["explored_at"][m], total) for m in marks]
+                + ([_fmt(res["explored_at_moves"][m], total) for m in marks] if multi else [])
                 + [_fmt(res["steps_to_all_victims"], total), _fmt(res["steps_to_full_map"], total)]
                 + [_fmt(res["moves_to_all_victims"], total), _fmt(res["moves_to_full_map"], total)]
                 + [_fmt(res["mission_time_s"]["to_all_victims"], total)]

@@ -98,6 +98,7 @@ class RunRecord:
     moves_to_all_victims: int | None
     moves_to_full_map: int | None
     explored_curve: np.ndarray  # int32, known-free cells after each joint step, [0] = start
+    moves_curve: np.ndarray  # int32, moves summed over the UAVs after each joint step
     reachable_cells: int
     collisions: int
     revisits: int
@@ -111,6 +112,12 @@ class RunRecord:
     def explored_at(self, step: int) -> int:
         """Known-free cells after ``step`` joint steps (the final value if the run ended first)."""
         return int(self.explored_curve[min(step, len(self.explored_curve) - 1)])
+
+    def explored_after_moves(self, moves: int) -> int:
+        """Known-free cells after the joint step in which the UAVs' summed moves reached
+        ``moves`` (the final value if they never did)."""
+        step = int(np.searchsorted(self.moves_curve, moves))
+        return self.explored_at(step)
 
 
 @dataclass(frozen=True)
@@ -217,6 +224,7 @@ def _run_chunk(
                 moves_to_all_victims=res.moves_to_all_victims,
                 moves_to_full_map=res.moves_to_full_map,
                 explored_curve=np.asarray(res.explored_curve, dtype=np.int32),
+                moves_curve=np.asarray(res.moves_curve, dtype=np.int32),
                 reachable_cells=res.reachable_cells,
                 collisions=res.collisions,
                 revisits=res.revisits,

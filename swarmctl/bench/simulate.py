@@ -39,6 +39,7 @@ class RunResult:
     moves_to_all_victims: int | None
     moves_to_full_map: int | None
     explored_curve: list[int]  # known-free cells after each joint step (index 0 = after start)
+    moves_curve: list[int]  # moves summed over the UAVs after each joint step (holds excluded)
     reachable_cells: int
     collisions: int
     revisits: int
@@ -124,7 +125,7 @@ def run_mission(
     engine.start({a: world.observe(starts[a], 0.0, sensor) for a in agents})
     spent += clock() - t0
     curve = [engine.explored_cells]
-    moved = [0]  # moves summed over the UAVs after each joint step (holds are not moves)
+    moved = [0]
     first_victim: int | None = 0 if engine.found_victims else None
     decisions = 0
     while not engine.done:
@@ -169,6 +170,7 @@ def run_mission(
         moves_to_all_victims=moves_at(steps_all),
         moves_to_full_map=moves_at(steps_full),
         explored_curve=curve,
+        moves_curve=moved,
         reachable_cells=int(world.reachable(list(starts.values())).sum()),
         collisions=engine.collisions,
         revisits=engine.revisits,

@@ -26,6 +26,7 @@ def record(
         moves_to_all_victims=None if goal is None else 2 * goal,
         moves_to_full_map=None if full is None else 2 * full,
         explored_curve=np.asarray(curve, dtype=np.int32),
+        moves_curve=np.arange(0, 2 * len(curve), 2, dtype=np.int32),
         reachable_cells=max(curve),
         collisions=run,
         revisits=2 * run,

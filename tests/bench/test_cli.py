@@ -56,7 +56,12 @@ def missions(tmp_path: Path) -> tuple[Path, Path]:
 def _without_clock(result):
     return [
         [
-            dataclasses.replace(r, compute_time_s=0.0, explored_curve=r.explored_curve.tolist())
+            dataclasses.replace(
+                r,
+                compute_time_s=0.0,
+                explored_curve=r.explored_curve.tolist(),
+                moves_curve=r.moves_curve.tolist(),
+            )
             for r in sc.records
         ]
         for sc in result.scenarios

@@ -29,6 +29,7 @@ def _comparable(result):
             d = dataclasses.asdict(r)
             d.pop("compute_time_s")  # process time: differs run to run
             d["explored_curve"] = np.asarray(d["explored_curve"]).tolist()
+            d["moves_curve"] = np.asarray(d["moves_curve"]).tolist()
             out.append((s.name, s.lower_bound, d))
     return out
 

@@ -48,6 +48,9 @@ def test_unreached_metrics_are_excluded_and_early_runs_keep_final_coverage(known
     # run 0 ended at step 61 with 90 cells; run 1 has 100 at step 100
     assert rnd["explored_at"]["100"]["mean"] == pytest.approx((90 + 100) / 2)
     assert rnd["explored_at"]["50"]["mean"] == pytest.approx(50.0)
+    # the records move 2 cells per joint step: 100 moves are reached at step 50
+    assert rnd["explored_at_moves"]["100"]["mean"] == pytest.approx(50.0)
+    assert rnd["explored_at_moves"]["50"]["mean"] == pytest.approx(25.0)
     assert rnd["success_rate"] == pytest.approx(0.5)
     assert rnd["mission_time_s"]["to_all_victims"]["mean"] == pytest.approx(40.0)  # 20 x 2 s
     assert rnd["ratio_to_bound"]["steps_to_all_victims"]["mean"] == pytest.approx(2.0)  # 20 / 10
@@ -74,12 +77,14 @@ def test_markdown_has_paper_tables_for_single_and_multi_agent(known_result):
         "Moves to whole map",
         "Time to goal (s)",
     ]
-    assert cols2[:10] == [
+    assert cols2[:12] == [
         "Map",
         "Agents",
         "Algorithm",
         "Explored @100",
         "Explored @200",
+        "Explored @100 moves",
+        "Explored @200 moves",
         "Steps for all goals",
         "Steps to whole map",
         "Moves for all goals",
