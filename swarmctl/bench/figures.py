@@ -117,3 +117,56 @@ def steps_figure(docs: dict[str, dict], path: Path) -> None:
         fig.savefig(path)
     finally:
         plt.close(fig)
+
+
+#: metric -> scenario name -> the means of one planner over the points of a parameter grid
+GridMeans = dict[str, dict[str, list[float]]]
+
+
+def sensitivity_figure(
+    doc: dict, grids: list[tuple[str, str, GridMeans]], path: Path, metrics: tuple[str, ...]
+) -> None:
+    """Per scenario (columns) and metric (rows): every planner's mean and 95 % CI at its
+    default parameters (``doc``, a ``swarmctl bench --json`` document), and beside gwo and
+    gwo-iql the means of each parameter grid (``grids``: label, planner, means), so a reader
+    sees whether the grid moves a planner more than the planners differ."""
+    names = [sc["name"] for sc in doc["scenarios"]]
+    algorithms = list(doc["algorithms"])
+    labels = list(dict.fromkeys(label for label, _, _ in grids))
+    fig, axes = plt.subplots(
+        len(metrics), len(names), figsize=(3.0 * len(names), 3.3 * len(metrics)), dpi=100
+    )
+    axes = np.atleast_2d(axes)
+    try:
+        for row, metric in enumerate(metrics):
+            for col, sc in enumerate(doc["scenarios"]):
+                ax = axes[row, col]
+                for x, alg in enumerate(algorithms):
+                    stat = sc["results"][alg][metric]
+                    if stat["mean"] is not None:
+                        ax.errorbar(
+                            x, stat["mean"], yerr=stat["ci95"] or 0.0, fmt="o", color="black",
+                            markersize=4, capsize=2, zorder=3,
+                        )  # fmt: skip
+                for label, alg, means in grids:
+                    values = means.get(metric, {}).get(sc["name"], [])
+                    if alg not in algorithms or not values:
+                        continue
+                    k = labels.index(label)
+                    x = algorithms.index(alg) + 0.2 + 0.15 * k
+                    ax.scatter([x] * len(values), values, s=9, color=f"C{k}", alpha=0.7)
+                ax.set_xticks(range(len(algorithms)), algorithms, rotation=70, fontsize=7)
+                ax.tick_params(axis="y", labelsize=7)
+                ax.grid(alpha=0.3, axis="y")
+                if row == 0:
+                    ax.set_title(sc["name"], fontsize=9)
+                if col == 0:
+                    ax.set_ylabel(metric.replace("_", " "), fontsize=8)
+        for k, label in enumerate(labels):
+            axes[0, 0].scatter([], [], s=9, color=f"C{k}", label=f"grid: {label}")
+        axes[0, 0].errorbar([], [], yerr=[], fmt="o", color="black", label="defaults, 95 % CI")
+        axes[0, 0].legend(fontsize=6, loc="upper left")
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)

@@ -29,8 +29,14 @@ def test_results_document_is_the_generator_output_for_the_committed_runs():
     published = (ROOT / "docs" / "results.md").read_text()
     header = re.search(r"paper_results\.py .*?(?: --commit (\w+))?   # (.+ UTC)", published)
     assert header, "docs/results.md has no generator command line"
-    paper = json.loads((RESULTS / "paper.json").read_text())
-    tunnels_path = RESULTS / "tunnels.json"
-    tunnels = json.loads(tunnels_path.read_text()) if tunnels_path.is_file() else None
-    rendered = _script().render(paper, header.group(2), header.group(1), tunnels)
+    script = _script()
+    rendered = script.render(script.load_inputs(RESULTS), header.group(2), header.group(1))
     assert rendered == published
+
+
+@pytest.mark.skipif(not (RESULTS / "paper.json").is_file(), reason="no committed results")
+def test_committed_sweeps_hold_no_paths_of_the_machine_they_ran_on():
+    for path in RESULTS.glob("sweep-*.json"):
+        doc = json.loads(path.read_text())
+        assert doc["runs"] and all("point" not in row for row in doc["runs"])
+        assert str(ROOT) not in path.read_text()
