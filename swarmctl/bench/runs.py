@@ -183,10 +183,12 @@ def _seen_from(path: str, max_steps: int | None, victims: str) -> SeenFrom:
     return SeenFrom(mission.world.blocked, list(mission.starts.values()), mission.sensor)
 
 
+@lru_cache(maxsize=4096)
 def _run_bound(
     path: str, max_steps: int | None, victims: str, cells: tuple[Cell, ...]
 ) -> int | None:
-    """The oracle's victim bound for one run's drawn victims."""
+    """The oracle's victim bound for one run's drawn victims (every algorithm's run ``r`` has
+    the same ones, so a worker computes it once)."""
     mission = _mission(path, max_steps, victims)
     seen = _seen_from(path, max_steps, victims)
     return victims_bound(seen, list(mission.starts.values()), list(cells))
