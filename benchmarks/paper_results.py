@@ -345,6 +345,25 @@ def _clear_leaders(sc: dict[str, Any], metric: str) -> list[str]:
     ]
 
 
+def leader_counts(doc: dict[str, Any]) -> list[str]:
+    """Per metric: on how many scenarios each planner is not clearly beaten (no other planner's
+    95 % interval wholly below its own), most first."""
+    lines = []
+    n = len(doc["scenarios"])
+    for metric, label in SWEPT:
+        counts = {a: 0 for a in doc["algorithms"]}
+        for sc in doc["scenarios"]:
+            for a in _clear_leaders(sc, metric):
+                counts[a] += 1
+        order = sorted(counts, key=lambda a: -counts[a])
+        lines.append(
+            f"- Steps to {label}: not clearly beaten on (of {n} layouts, {doc['runs']} runs): "
+            + ", ".join(f"{a} {counts[a]}" for a in order)
+            + "."
+        )
+    return lines
+
+
 def placement_section(fixed: dict[str, Any], drawn: dict[str, Any]) -> list[str]:
     """Steps to all victims per map and planner with the file's victims and with victims drawn
     per run, and which planners lead under each."""
@@ -784,6 +803,7 @@ def render(inputs: Inputs, date: str, commit: str | None = None) -> str:
             "",
         ]
         parts += tunnel_table(suite)
+        parts += ["", *leader_counts(suite)]
     return "\n".join(parts) + "\n"
 
 
