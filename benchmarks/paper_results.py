@@ -196,7 +196,10 @@ def tunnel_table(doc: dict[str, Any]) -> list[str]:
 
     for sc in doc["scenarios"]:
         lb = sc["lower_bound"]
-        bound = f"{lb['steps_to_all_victims']} / {lb['steps_to_full_map']}"
+        bound = " / ".join(
+            "-" if v is None else f"{v:.0f}"
+            for v in (lb["steps_to_all_victims"], lb["steps_to_full_map"])
+        )
         cells = [cell(sc["results"][a]) for a in algs]
         lines.append(
             f"| {sc['name']} | {sc['agents']} | {sc['victims']} | {bound} | "
