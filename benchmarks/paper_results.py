@@ -664,6 +664,19 @@ def sensitivity_section(inputs: Inputs) -> list[str]:
             f"- {key}: its span is {ratios[len(ratios) // 2]:.2f} of the planners' span at the "
             f"median map-metric (from {ratios[0]:.2f} to {ratios[-1]:.2f})."
         )
+    for metric, label in SWEPT:
+        halves = sorted(
+            e[metric]["ci95"]
+            for sweep in inputs.sweeps.values()
+            for e in sweep["summary"]
+            if e[metric]["ci95"] is not None
+        )
+        if halves:
+            lines.append(
+                f"- Noise: the median 95 % half-width of one grid point's mean is "
+                f"{halves[len(halves) // 2]:.0f} steps to {label}, so two points closer than "
+                "about that are not told apart, and part of every span above is noise."
+            )
     lines.append(
         "- The best gwo-iql point is picked after the fact from few runs per point, so its rank "
         "flatters the method: it is the most the weights could give, not a tuned result."
