@@ -156,10 +156,9 @@ class Mission:
         """The victims of this mission's seed when they are drawn per run (else itself)."""
         if self.victims_random is None:
             return self
-        victims = draw_victims(
-            self.world, list(self.starts.values()), self.sensor, self.victims_random,
-            self.planner.seed,
-        )  # fmt: skip
+        starts = list(self.starts.values())
+        count, seed = self.victims_random, self.planner.seed
+        victims = draw_victims(self.world, starts, self.sensor, count, seed)
         return dataclasses.replace(self, world=self.world.with_victims(victims))
 
 
@@ -819,14 +818,6 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
         if not reach[v]:
             doc.fail(("world", "victims", i), f"victim {list(v)} is unreachable from every start")
 
-    sensor = _sensor(doc, top.get("sensor"), cell_size_m)
-    planner = _planner(doc, top.get("planner"), base_dir)
-    if drawn is not None:
-        starts = [e.start for e in fleet]
-        try:
-            world = world.with_victims(draw_victims(world, starts, sensor, drawn, planner.seed))
-        except ValueError as exc:
-            doc.fail(("world", "victims", "random"), str(exc))
     network = top.get("network")
     if network is not None:
         network = _endpoint(doc, network, ("network",))
@@ -834,7 +825,7 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     description = top.get("description", "") or ""
     if not isinstance(description, str):
         doc.fail(("description",), f"expected text, got {_type_name(description)}")
-    return Mission(
+    mission = Mission(
         name=_string(doc, str(name) if isinstance(name, int) else name, ("name",)),
         path=None,
         description=description.strip(),
@@ -842,16 +833,20 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
         cell_size_m=cell_size_m,
         fleet=fleet,
         network=network,
-        sensor=sensor,
+        sensor=_sensor(doc, top.get("sensor"), cell_size_m),
         flight=_flight(doc, top.get("flight"), cell_size_m),
         battery=_battery(doc, top.get("battery")),
-        planner=planner,
+        planner=_planner(doc, top.get("planner"), base_dir),
         limits=_limits(doc, top.get("limits")),
         origin=_origin(doc, world_d.get("origin")),
         gps_denied=_boolean(doc, world_d.get("gps_denied", True), ("world", "gps_denied")),
         signing=_signing(doc, top.get("signing"), base_dir),
         victims_random=drawn,
     )
+    try:
+        return mission._drawn()
+    except ValueError as exc:
+        doc.fail(("world", "victims", "random"), str(exc))
 
 
 def load_mission(path: str | Path) -> Mission:
