@@ -282,6 +282,14 @@ PAPER_TABLES: dict[str, dict[str, tuple[int, int, int, int]]] = {
                "random": (115, 202, 691, 1565)},
 }  # fmt: skip
 SENSITIVITY_FIGURE = "img/sensitivity.png"
+#: the commit the training and the carried runs were made from: the commit of the header plus
+#: a refactor of the mission loader's victim draw (the same draws, checked)
+CARRIED_COMMIT = "5225938"
+#: the tables the carried runs start from (not committed: a few MB; the command remakes them)
+TRAIN_COMMAND = (
+    "swarmctl train --suite paper --episodes 20 --learners 1 --algorithm gwo-iql --no-baseline "
+    "--jobs 2 --out q-paper"
+)
 SWEEP_FILES = {"gwo-weights": "sweep-gwo-weights.json", "iql-constants": "sweep-iql-constants.json"}
 #: the defaults of the swept parameters (swarmctl/planning/gwo_target.py, learner.py)
 DEFAULTS = {"w_gain": 0.5, "w_crowd": 4.0, "alpha": 0.1, "gamma": 0.9, "epsilon_start": 0.2,
@@ -298,6 +306,8 @@ class Inputs:
     tunnels: dict[str, Any] | None = None
     tunnels_drawn: dict[str, Any] | None = None
     sweeps: dict[str, dict[str, Any]] = field(default_factory=dict)
+    carried: dict[str, Any] | None = None
+    carried_drawn: dict[str, Any] | None = None
 
 
 def load_inputs(folder: Path) -> Inputs:
@@ -312,7 +322,13 @@ def load_inputs(folder: Path) -> Inputs:
     if paper is None:
         raise SystemExit(f"{folder}: no paper.json")
     return Inputs(
-        paper, read("paper-random.json"), read("tunnels.json"), read("tunnels-random.json"), sweeps
+        paper,
+        read("paper-random.json"),
+        read("tunnels.json"),
+        read("tunnels-random.json"),
+        sweeps,
+        read("paper-carried.json"),
+        read("paper-carried-random.json"),
     )
 
 
@@ -484,13 +500,52 @@ def learning_section(drawn: dict[str, Any], constants: dict[str, Any] | None) ->
             diff = (
                 "-" if a["mean"] is None or b["mean"] is None else f"{b['mean'] - a['mean']:+.0f}"
             )
-            clear = "identical" if a == b else ("no (within CI)" if note else "yes")
+            clear = "identical" if a == b else (f"no ({note})" if note else "yes")
             lines.append(
                 f"| {sc['name']} | {sc['agents']} | {label} | {_stat(a)} | {_stat(b)} | {diff} "
                 f"| {clear} |"
             )
     if constants is not None:
         lines += ["", *consult_lines(constants)]
+    return lines
+
+
+def carried_lines(pairs: list[tuple[str, dict[str, Any], dict[str, Any]]]) -> list[str]:
+    """gwo-iql from fresh tables against gwo-iql from the tables of 20 carried missions (on the
+    files' victims), per placement: what the table learns that one mission cannot."""
+    runs = pairs[0][2]["runs"]
+    lines = [
+        "Over carried missions: gwo-iql starting from the tables one learner carried over 20 "
+        "missions of each map (`swarmctl train`, episodes ending at the last victim, the files' "
+        f"victims) against fresh tables, {runs} runs (`bench --qtables q-paper`; trained and run "
+        f"at commit `{CARRIED_COMMIT}`):",
+        "",
+        "| Map | placement | metric | fresh | carried | carried - fresh | clear? |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for placement, fresh_doc, carried_doc in pairs:
+        fresh = {sc["name"]: sc for sc in fresh_doc["scenarios"]}
+        for sc in carried_doc["scenarios"]:
+            for metric, label in SWEPT:
+                a, b = fresh[sc["name"]]["results"][OURS][metric], sc["results"][OURS][metric]
+                known = a["mean"] is not None and b["mean"] is not None
+                diff = f"{b['mean'] - a['mean']:+.0f}" if known else "-"
+                _, note = compare(b, a, False)
+                clear = "identical" if a == b else (f"no ({note})" if note else "yes")
+                lines.append(
+                    f"| {sc['name']} | {placement} | {label} | {_stat(a)} | {_stat(b)} | {diff} "
+                    f"| {clear} |"
+                )
+    lines.append("")
+    for placement, fresh_doc, carried_doc in pairs:
+        fresh = {sc["name"]: sc for sc in fresh_doc["scenarios"]}
+        rates = ", ".join(
+            f"{sc['name']} {fresh[sc['name']]['results'][OURS]['success_rate']:.0%} -> "
+            f"{sc['results'][OURS]['success_rate']:.0%}"
+            for sc in carried_doc["scenarios"]
+        )
+        lines.append(f"- Runs that found every victim, {placement} placement, fresh -> carried: "
+                     f"{rates}.")  # fmt: skip
     return lines
 
 
@@ -694,8 +749,11 @@ def _header(inputs: Inputs, date: str, commit: str | None) -> list[str]:
         ("paper-random.json", inputs.paper_drawn),
         ("tunnels.json", inputs.tunnels),
         ("tunnels-random.json", inputs.tunnels_drawn),
+        ("paper-carried.json", inputs.carried),
+        ("paper-carried-random.json", inputs.carried_drawn),
     ]
-    command = [
+    command = [TRAIN_COMMAND] if inputs.carried or inputs.carried_drawn else []
+    command += [
         f"{d['command']} --json benchmarks/results/{name}" for name, d in docs if d is not None
     ]
     command += [
@@ -761,6 +819,16 @@ def render(inputs: Inputs, date: str, commit: str | None = None) -> str:
         parts += ["", "## Two step units against the paper's tables", "", *units_section(drawn)]
         parts += ["", "## What learning changes: gwo against gwo-iql", ""]
         parts += learning_section(drawn, inputs.sweeps.get("iql-constants"))
+        pairs = [
+            (name, fresh, carried)
+            for name, fresh, carried in (
+                ("files'", doc, inputs.carried),
+                ("drawn", drawn, inputs.carried_drawn),
+            )
+            if carried is not None
+        ]
+        if pairs:
+            parts += ["", *carried_lines(pairs)]
         if inputs.sweeps:
             parts += ["", "## Sensitivity: the method or the weights", ""]
             parts += sensitivity_section(inputs)
