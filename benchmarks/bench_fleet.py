@@ -1,17 +1,24 @@
-"""Fleet-scale cost of ``swarmctl fly``: N = 8, 32, 64 mock vehicles in a separate process.
+"""Fleet-scale cost of ``swarmctl fly``: N mock vehicles in a separate process, on one shared UDP
+network and on per-vehicle ports, at speedup 1 (issue 15.4).
 
-For each N: a generated open tunnel hall with N start cells, ``sitl-mock --count N --mission M``
-as a subprocess on per-vehicle ports (like SITL instances), and ``swarmctl fly`` in this process
-for a bounded wall window (``--max-wall-s``). Printed per N: the controller's CPU share (process
-time / wall) and peak RSS, setpoints per UAV per second and the p50/p99 interval between
-consecutive setpoints to one UAV (from the send timestamps in the flight's tlog), and the
-decision latency of ``engine.decide()``. Then, as reference, MAVSDK 4 with one ``Mavsdk``
-instance per vehicle on the same N vehicles (idle position telemetry), in a subprocess because
-MAVSDK aborts at exit with many instances: its CPU share, RSS and exit status.
+For each N and each topology: a generated open hall with N start cells, ``sitl-mock --count N
+--mission M`` as a subprocess (``--network udp:HOST:PORT``, or ``--base-port B`` with the
+controller on B..B+N-1), and ``swarmctl fly`` in this process for a bounded simulated window
+(``--window-s``; speedup 1, so wall = simulated). Ports are chosen below the kernel's ephemeral
+range (``SITL_MOCK_PORT_RANGE``, sitl_mock/ports.py), so no socket bound to port 0 (the mock's
+own senders) can take one of the controller's ports. Printed per run: the controller's CPU per
+UAV (process time over the flight's wall time, per UAV, % of one core) and RSS (peak, per UAV),
+the mock's CPU (% of one core, from /proc), setpoints per UAV per second and the p99 interval
+between consecutive setpoints to one UAV (send timestamps in the flight's tlog), and the time
+from ``mission_start`` to the last UAV in ``searching``. Then, in the same run, MAVSDK 4 flying
+the same vehicles (arm, takeoff, offboard position setpoints at 20 Hz) with one ``Mavsdk`` on
+the shared network, in a subprocess (MAVSDK aborts at exit with many systems), at growing sizes
+until it breaks or reaches N: how many reached offboard, its CPU and RSS.
 
-Target: 64 UAVs at >= 10 Hz with p99 interval < 150 ms.
+Targets: 250 UAVs at >= 10 Hz, p99 < 100 ms, all searching; <= 0.12 % of a core and <= 0.3 MiB
+per UAV at 250.
 
-    python benchmarks/bench_fleet.py [--sizes 8,32,64] [--window-s 20]
+    python benchmarks/bench_fleet.py [--sizes 64,128,250] [--window-s 40] [--topologies shared,ports]
 """
 
 from __future__ import annotations
@@ -29,20 +36,27 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
+#: below the kernel's ephemeral ports (32768-60999 here): ports chosen there are never taken by
+#: a socket bound to port 0 (sitl_mock/ports.py)
+os.environ.setdefault("SITL_MOCK_PORT_RANGE", "20000-32000")
 
 import numpy as np
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_mock.ports import free_udp_port_block
+from sitl_mock.ports import free_udp_port, free_udp_port_block
 from swarmctl.flight import FlyOptions, fly
-from swarmctl.planning import engine as engine_module
-from swarmctl.records import read_tlog
+from swarmctl.records import read_events, read_tlog
 from swarmctl.world import save_movingai
+
+SET_POSITION_TARGET_LOCAL_NED = 84
+CONTROLLER_SYSID = 255
+#: MAVSDK sizes tried, up to the benchmark's N (each in its own process, bounded)
+MAVSDK_STEPS = (8, 16, 32, 64, 128, 250)
 
 
 def write_mission(folder: Path, n: int) -> Path:
-    """An open hall with a wall border, N starts on the first rows, victims far away."""
-    rows, cols = 24, max(40, n + 8)
+    """An open hall with a wall border, N starts on the first rows, one victim far away."""
+    cols = min(max(40, n // 4 + 8), 120)
+    rows = 40
     blocked = np.zeros((rows, cols), dtype=bool)
     blocked[0, :] = blocked[-1, :] = blocked[:, 0] = blocked[:, -1] = True
     save_movingai(folder / "hall.map", blocked)
@@ -57,18 +71,24 @@ def write_mission(folder: Path, n: int) -> Path:
     return path
 
 
-def with_endpoints(mission: Path, n: int, base_port: int) -> Path:
+def with_endpoints(mission: Path, n: int, network: str | None, base_port: int | None) -> Path:
+    """The mission as the controller flies it: one shared ``network:`` or one port each."""
     text = mission.read_text()
-    for i in range(n):
-        text = text.replace(
-            f"{{id: u{i}, start:", f"{{id: u{i}, connect: 'udpin:127.0.0.1:{base_port + i}', start:"
-        )
+    if network is not None:
+        text += f"network: '{network}'\n"
+    else:
+        assert base_port is not None
+        for i in range(n):
+            text = text.replace(
+                f"{{id: u{i}, start:",
+                f"{{id: u{i}, connect: 'udpin:127.0.0.1:{base_port + i}', start:",
+            )
     out = mission.with_name(mission.stem + "-ext.yaml")
     out.write_text(text)
     return out
 
 
-def start_mock(mission: Path, n: int, base_port: int) -> subprocess.Popen[bytes]:
+def start_mock(mission: Path, n: int, where: list[str]) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
         [
             sys.executable,
@@ -78,79 +98,91 @@ def start_mock(mission: Path, n: int, base_port: int) -> subprocess.Popen[bytes]
             str(n),
             "--mission",
             str(mission),
-            "--base-port",
-            str(base_port),
             "--autopilot",
             "px4",
+            "--speedup",
+            "1",
+            *where,
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
 
 
-def setpoint_intervals(tlog: Path) -> tuple[dict[int, list[float]], float]:
-    """Send times of SET_POSITION_TARGET_LOCAL_NED per target system; and the span (s)."""
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
+def process_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (/proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def setpoint_times(tlog: Path) -> dict[int, list[float]]:
+    """Send times of SET_POSITION_TARGET_LOCAL_NED per target system, read from the raw MAVLink 2
+    headers (message id, source) and the target byte, without decoding every packet."""
     times: dict[int, list[float]] = {}
     for rec in read_tlog(tlog).records:
-        msgs = parser.parse_buffer(rec.packet) or []
-        for m in msgs:
-            if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.get_srcSystem() == 255:
-                times.setdefault(m.target_system, []).append(rec.t_unix_s)
-    span = 0.0
-    for ts in times.values():
-        span = max(span, ts[-1] - ts[0])
-    return times, span
+        p = rec.packet
+        if len(p) < 10 + 51 or p[0] != 0xFD or p[5] != CONTROLLER_SYSID:
+            continue
+        if int.from_bytes(p[7:10], "little") != SET_POSITION_TARGET_LOCAL_NED:
+            continue
+        # payload offset 50: target_system (after time_boot_ms, 11 floats, type_mask)
+        times.setdefault(p[10 + 50], []).append(rec.t_unix_s)
+    return times
 
 
-def run_controller(mission: Path, window_s: float, logs: Path) -> dict[str, float]:
-    latencies: list[float] = []
-    original = engine_module.MissionEngine.decide
+def fleet_searching_s(events_path: Path) -> tuple[float | None, int]:
+    """Wall seconds from mission_start to the last UAV entering searching; UAVs searching."""
+    events = read_events(events_path).events
+    start = next(e["wall"] for e in events if e["type"] == "mission_start")
+    n = len(next(e["agents"] for e in events if e["type"] == "mission_start"))
+    searching = [e["wall"] for e in events if e["type"] == "state" and e["to"] == "searching"]
+    first = {}
+    for e in events:
+        if e["type"] == "state" and e["to"] == "searching":
+            first.setdefault(e["uav"], e["wall"])
+    done = max(first.values()) - start if len(first) == n else None
+    return done, len(set(first)) if searching else 0
 
-    def timed(self):  # measure the planner decision only
-        t0 = time.perf_counter()
-        try:
-            return original(self)
-        finally:
-            latencies.append(time.perf_counter() - t0)
 
-    engine_module.MissionEngine.decide = timed
+def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[str, float]:
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     r0, w0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-    try:
-        code = asyncio.run(
-            fly(
-                FlyOptions(
-                    mission_path=mission,
-                    logs_dir=logs,
-                    live=False,
-                    max_wall_s=window_s,
-                    connect_timeout_s=30.0,
-                    out=io.StringIO(),
-                )
+    code = asyncio.run(
+        fly(
+            FlyOptions(
+                mission_path=mission,
+                logs_dir=logs,
+                live=False,
+                max_wall_s=window_s,
+                connect_timeout_s=30.0,
+                speedup=1.0,
+                out=io.StringIO(),
             )
         )
-    finally:
-        engine_module.MissionEngine.decide = original
+    )
     r1, wall = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - w0
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     (flight,) = list(logs.iterdir())
-    times, _ = setpoint_intervals(flight / "flight.tlog")
-    gaps = np.concatenate([np.diff(ts) for ts in times.values() if len(ts) > 1])
-    rates = [(len(ts) - 1) / (ts[-1] - ts[0]) for ts in times.values() if len(ts) > 1]
+    times = setpoint_times(flight / "flight.tlog")
+    streams = [np.asarray(ts) for ts in times.values() if len(ts) > 1]
+    gaps = np.concatenate([np.diff(ts) for ts in streams]) if streams else np.array([np.nan])
+    rates = [(len(ts) - 1) / (ts[-1] - ts[0]) for ts in streams] or [float("nan")]
+    searching_s, searching = fleet_searching_s(flight / "events.jsonl")
+    rss = r1.ru_maxrss / 1024
     return {
         "exit": code,
         "wall_s": wall,
-        "cpu_share": cpu / wall,
-        "rss_mib": r1.ru_maxrss / 1024,
+        "cpu_pct_per_uav": 100.0 * cpu / wall / n,
+        "cpu_pct": 100.0 * cpu / wall,
+        "rss_mib": rss,
+        "rss_mib_per_uav": rss / n,
+        "rss_added_mib_per_uav": (rss - rss0) / n,
         "uavs_streamed": len(times),
-        "rate_hz_min": min(rates),
+        "rate_hz_min": float(min(rates)),
         "rate_hz_median": float(np.median(rates)),
-        "p50_ms": float(np.percentile(gaps, 50) * 1e3),
         "p99_ms": float(np.percentile(gaps, 99) * 1e3),
-        "decisions": len(latencies),
-        "decide_p50_ms": float(np.percentile(latencies, 50) * 1e3) if latencies else float("nan"),
-        "decide_p99_ms": float(np.percentile(latencies, 99) * 1e3) if latencies else float("nan"),
+        "searching": searching,
+        "searching_s": searching_s if searching_s is not None else float("nan"),
     }
 
 
@@ -160,86 +192,138 @@ MAVSDK_SCRIPT = textwrap.dedent(
     import mavsdk
     from mavsdk import ComponentType, Configuration
     from mavsdk.asyncio import Mavsdk
-    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.offboard import OffboardAsync, PositionNedYaw
     mavsdk.log_subscribe(lambda *a: True)
-    base, n, window = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+    port, n, window, limit = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+    async def fly_one(system, i):
+        action, offboard = ActionAsync(system), OffboardAsync(system)
+        await action.arm()
+        await action.takeoff()
+        await asyncio.sleep(6.0)
+        await offboard.set_position_ned(PositionNedYaw(0.0, 0.0, -1.5, 0.0))
+        await offboard.start()
+        return True
     async def main():
-        insts, found, counts = [], 0, [0] * n
-        for i in range(n):
-            m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-            await m.add_any_connection(f"udpin://127.0.0.1:{base + i}")
-            insts.append(m)
-        systems = await asyncio.gather(*(m.first_autopilot(10.0) for m in insts))
-        found = sum(s is not None for s in systems)
-        async def watch(i, s):
-            async for _ in TelemetryAsync(s).subscribe_position_velocity_ned():
-                counts[i] += 1
-        tasks = [asyncio.ensure_future(watch(i, s)) for i, s in enumerate(systems) if s]
+        t0 = time.monotonic()
+        m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        await m.add_any_connection(f"udpin://127.0.0.1:{port}")
+        systems, deadline = [], time.monotonic() + limit
+        while len(systems) < n and time.monotonic() < deadline:
+            await asyncio.sleep(0.5)
+            systems = [s for s in m.systems() if s.has_autopilot()]
+        results = await asyncio.wait_for(
+            asyncio.gather(*(fly_one(s, i) for i, s in enumerate(systems)),
+                           return_exceptions=True), limit)
+        flying = sum(r is True for r in results)
+        errors = sorted({type(r).__name__ + ': ' + str(r)[:60] for r in results if r is not True})
         r0, w0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
         await asyncio.sleep(window)
         r1, wall = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - w0
         cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-        for t in tasks:
-            t.cancel()
-        print(f"found={found} cpu_share={cpu / wall:.3f} rss_mib={r1.ru_maxrss / 1024:.1f} "
-              f"position_hz_per_vehicle={sum(counts) / max(1, found) / wall:.1f}", flush=True)
-        for m in insts:
-            m.destroy()
+        print(f"found={len(systems)} offboard={flying} cpu_pct={100 * cpu / wall:.1f} "
+              f"rss_mib={r1.ru_maxrss / 1024:.0f} setup_s={w0 - t0:.1f} "
+              f"errors={errors[:2]}", flush=True)
     asyncio.run(main())
     """
 )
 
 
-def run_mavsdk(base_port: int, n: int, window_s: float) -> str:
-    proc = subprocess.run(
-        [sys.executable, "-c", MAVSDK_SCRIPT, str(base_port), str(n), str(window_s)],
-        capture_output=True,
-        text=True,
-        timeout=window_s + 60,
-    )
+def run_mavsdk(n: int, window_s: float, limit_s: float) -> tuple[str, bool]:
+    """MAVSDK 4 flying N fresh mock vehicles on one shared network; (its line, all offboard)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        mission = write_mission(Path(tmp), n)
+        port = free_udp_port()
+        mock = start_mock(mission, n, ["--network", f"udp:127.0.0.1:{port}"])
+        try:
+            proc = subprocess.run(
+                [
+                    sys.executable,
+                    "-c",
+                    MAVSDK_SCRIPT,
+                    str(port),
+                    str(n),
+                    str(window_s),
+                    str(limit_s),
+                ],
+                capture_output=True,
+                text=True,
+                timeout=window_s + 2 * limit_s + 30,
+            )
+        except subprocess.TimeoutExpired:
+            return "timed out", False
+        finally:
+            stop(mock)
     line = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else "(no output)"
-    return f"{line} exit={proc.returncode}"
+    ok = f"offboard={n} " in line and proc.returncode in (0, -6, -11)
+    return f"{line} exit={proc.returncode}", ok
+
+
+def stop(proc: subprocess.Popen[bytes]) -> None:
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
+
+
+def run_size(n: int, topology: str, window_s: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        mission = write_mission(folder, n)
+        if topology == "shared":
+            port = free_udp_port()
+            where, flown = ["--network", f"udp:127.0.0.1:{port}"], (f"udpin:127.0.0.1:{port}", None)
+        else:
+            base = free_udp_port_block(n)
+            where, flown = ["--base-port", str(base)], (None, base)
+        mock = start_mock(mission, n, where)
+        try:
+            time.sleep(1.0)
+            mock_cpu0, mock_w0 = process_cpu_s(mock.pid), time.monotonic()
+            ours = run_controller(with_endpoints(mission, n, *flown), n, window_s, folder / "logs")
+            mock_pct = 100 * (process_cpu_s(mock.pid) - mock_cpu0) / (time.monotonic() - mock_w0)
+        finally:
+            stop(mock)
+    print(
+        f"N={n:3d} {topology:6s} exit {ours['exit']} | controller {ours['cpu_pct']:.1f} % "
+        f"= {ours['cpu_pct_per_uav']:.3f} %/UAV, RSS {ours['rss_mib']:.0f} MiB = "
+        f"{ours['rss_mib_per_uav']:.2f} MiB/UAV ({ours['rss_added_mib_per_uav']:.2f} added) | "
+        f"mock {mock_pct:.0f} % | setpoints to {ours['uavs_streamed']} UAVs: median "
+        f"{ours['rate_hz_median']:.1f} Hz (min {ours['rate_hz_min']:.1f}), p99 interval "
+        f"{ours['p99_ms']:.1f} ms | searching {ours['searching']}/{n} after "
+        f"{ours['searching_s']:.1f} s",
+        flush=True,
+    )
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="8,32,64")
-    parser.add_argument("--window-s", type=float, default=20.0)
+    parser.add_argument("--sizes", default="64,128,250")
+    parser.add_argument("--window-s", type=float, default=40.0, help="simulated s per run")
+    parser.add_argument("--topologies", default="shared,ports")
     parser.add_argument("--no-mavsdk", action="store_true")
+    parser.add_argument(
+        "--mavsdk-limit-s", type=float, default=60.0, help="MAVSDK's setup bound per size"
+    )
     args = parser.parse_args()
-    print(f"# bench_fleet: window {args.window_s:g} s wall, mock in a subprocess, speedup 1")
-    for n in (int(x) for x in args.sizes.split(",")):
-        with tempfile.TemporaryDirectory() as tmp:
-            folder = Path(tmp)
-            mission = write_mission(folder, n)
-            base = free_udp_port_block(n)
-            mock = start_mock(mission, n, base)
-            try:
-                time.sleep(1.0)
-                ours = run_controller(
-                    with_endpoints(mission, n, base), args.window_s, folder / "logs"
-                )
-                print(
-                    f"N={n:3d} swarmctl: exit {ours['exit']} cpu {100 * ours['cpu_share']:.1f} % "
-                    f"rss {ours['rss_mib']:.0f} MiB | setpoints to {ours['uavs_streamed']} UAVs: "
-                    f"median {ours['rate_hz_median']:.1f} Hz (min {ours['rate_hz_min']:.1f}), "
-                    f"interval p50 {ours['p50_ms']:.1f} ms p99 {ours['p99_ms']:.1f} ms | "
-                    f"decide() x{ours['decisions']}: p50 {ours['decide_p50_ms']:.2f} ms "
-                    f"p99 {ours['decide_p99_ms']:.2f} ms",
-                    flush=True,
-                )
-                if not args.no_mavsdk:
-                    print(
-                        f"N={n:3d} MAVSDK 4 (one Mavsdk per vehicle): "
-                        f"{run_mavsdk(base, n, min(args.window_s, 10.0))}",
-                        flush=True,
-                    )
-            finally:
-                mock.terminate()
-                try:
-                    mock.wait(10)
-                except subprocess.TimeoutExpired:
-                    mock.kill()
+    sizes = [int(x) for x in args.sizes.split(",")]
+    print(
+        f"# bench_fleet: window {args.window_s:g} s, speedup 1, mock in a subprocess, "
+        "nearest-frontier planner",
+        flush=True,
+    )
+    for n in sizes:
+        for topology in args.topologies.split(","):
+            run_size(n, topology, args.window_s)
+    if not args.no_mavsdk:
+        for n in [s for s in MAVSDK_STEPS if s < max(sizes)] + [max(sizes)]:
+            line, ok = run_mavsdk(n, min(args.window_s, 10.0), args.mavsdk_limit_s)
+            print(f"N={n:3d} MAVSDK 4 (one Mavsdk, shared network, offboard): {line}", flush=True)
+            if not ok:
+                print(f"# MAVSDK breaks at N={n}", flush=True)
+                break
     return 0
 
 

@@ -12,6 +12,7 @@ vehicle faults (motor failure, battery critical, GPS loss) and sensor dropouts::
       - {kind: battery_critical, vehicle: 1, at_s: 40}
       - {kind: sensor_dropout, vehicle: 2, from_s: 20, to_s: 30}
       - {kind: gps_loss, vehicle: 1, at_s: 10}
+      - {kind: takeoff_refused, vehicle: 4, result: denied, from_s: 0}
 
 ``FaultSchedule.attach(fleet)`` installs a link shaper on every vehicle a link fault names and a
 tick handler that starts and ends faults at their simulated times. Each start and end is told
@@ -29,6 +30,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.errors import UserError
 
@@ -42,6 +44,17 @@ KIND_KEYS: dict[str, tuple[str, ...]] = {
     "battery_critical": ("at_s",),
     "sensor_dropout": ("from_s", "at_s", "to_s"),
     "gps_loss": ("from_s", "at_s", "to_s"),
+    "takeoff_refused": ("result", "from_s", "at_s", "to_s"),
+}
+#: what a refused NAV_TAKEOFF is answered with. PX4 answers TEMPORARILY_REJECTED when the
+#: commander cannot switch to AUTO_TAKEOFF (``Commander::handle_command``,
+#: ``VEHICLE_CMD_NAV_TAKEOFF``: ``printRejectMode``); ArduCopter FAILED when
+#: ``Mode::do_user_takeoff`` says no (``GCS_MAVLINK_Copter::handle_MAV_CMD_NAV_TAKEOFF``);
+#: DENIED is what both answer for a command they will not run in this state
+TAKEOFF_RESULTS = {
+    "temporarily_rejected": mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
+    "denied": mavlink.MAV_RESULT_DENIED,
+    "failed": mavlink.MAV_RESULT_FAILED,
 }
 _REQUIRED: dict[str, tuple[str, ...]] = {"packet_loss": ("percent",), "latency": ("ms",)}
 DIRECTIONS = ("out", "in", "both")
@@ -67,6 +80,7 @@ class Fault:
         percent: packet loss probability, percent.
         latency_ms: added one-way delay, simulated milliseconds.
         jitter_ms: latency varies uniformly within +- this, simulated milliseconds.
+        result: takeoff_refused: the COMMAND_ACK result name (``TAKEOFF_RESULTS``).
         where: ``path:line`` of its definition, for messages.
     """
 
@@ -78,6 +92,7 @@ class Fault:
     percent: float = 0.0
     latency_ms: float = 0.0
     jitter_ms: float = 0.0
+    result: str = "denied"
     where: str = "faults"
 
     def __post_init__(self) -> None:
@@ -90,6 +105,8 @@ class Fault:
             raise bad(f"direction: must be one of {', '.join(DIRECTIONS)}, got {self.direction!r}")
         if not 0.0 <= self.percent <= 100.0:
             raise bad(f"percent: must be 0..100, got {self.percent:g}")
+        if self.result not in TAKEOFF_RESULTS:
+            raise bad(f"result: must be one of {', '.join(TAKEOFF_RESULTS)}, got {self.result!r}")
         if self.latency_ms < 0 or self.jitter_ms < 0:
             raise bad("ms/jitter_ms: must not be negative")
         if self.start_s < 0:
@@ -141,6 +158,47 @@ class LinkShaper:
         return [(delay_ms / 1000.0 / self.speedup, data)]
 
 
+class TakeoffRefusal:
+    """Answers the vehicle's NAV_TAKEOFF with a refusal while a ``takeoff_refused`` fault is
+    active; every other frame goes on to the vehicle's own receiver. It sits in front of the
+    receiver (the vehicle's command code is not touched) and decodes only to find the command;
+    the refusal is the vehicle's own COMMAND_ACK, sent as the autopilot answers commands."""
+
+    def __init__(self, vehicle: Any, result: int) -> None:
+        self.vehicle = vehicle
+        self.result = result
+        self.refused = 0
+        self._receiver = vehicle.link.receiver
+        self._parser = mavlink.MAVLink(None)
+        self._parser.robust_parsing = True
+
+    def install(self) -> None:
+        self.vehicle.link.receiver = self.receive
+
+    def remove(self) -> None:
+        self.vehicle.link.receiver = self._receiver
+
+    def receive(self, frame: bytes, msg: Any, channel: int) -> None:
+        if msg is None:
+            try:
+                msg = self._parser.decode(bytearray(frame))
+            except mavlink.MAVError:
+                msg = None
+        if (
+            msg is not None
+            and msg.get_type() in ("COMMAND_LONG", "COMMAND_INT")
+            and msg.command == mavlink.MAV_CMD_NAV_TAKEOFF
+            and msg.target_system in (0, self.vehicle.sysid)
+        ):
+            self.refused += 1
+            ack = mavlink.MAVLink_command_ack_message(
+                msg.command, self.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            )
+            self.vehicle.send(ack, channel)
+            return
+        self._receiver(frame, msg, channel)
+
+
 @dataclass
 class _Run:
     """One fault applied to one vehicle, and where it is in its life."""
@@ -149,6 +207,7 @@ class _Run:
     vehicle: Any
     started: bool = False
     ended: bool = False
+    refusal: TakeoffRefusal | None = None
 
 
 @dataclass
@@ -218,6 +277,9 @@ class FaultSchedule:
             self._fleet.perception.suppressed.add(vehicle.sysid)
         elif fault.kind == "gps_loss":
             vehicle.set_gps_available(False)
+        elif fault.kind == "takeoff_refused":
+            run.refusal = TakeoffRefusal(vehicle, TAKEOFF_RESULTS[fault.result])
+            run.refusal.install()
 
     def _end(self, run: _Run, t_sim: float) -> None:
         fault, vehicle = run.fault, run.vehicle
@@ -227,6 +289,8 @@ class FaultSchedule:
             self._fleet.perception.suppressed.discard(vehicle.sysid)
         elif fault.kind == "gps_loss":
             vehicle.set_gps_available(True)
+        elif fault.kind == "takeoff_refused" and run.refusal is not None:
+            run.refusal.remove()
         vehicle.statustext(_SEVERITY_WARNING, f"fault end: {fault.kind}")
         self._log("fault_end", run, t_sim)
 
@@ -351,6 +415,7 @@ def _fault(node: yaml.Node, source: str, key: str) -> Fault:
         percent=value("percent", float, 0.0),
         latency_ms=value("ms", float, 0.0),
         jitter_ms=value("jitter_ms", float, 0.0),
+        result=value("result", str, "denied"),
         where=fault_where,
     )
 

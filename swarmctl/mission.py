@@ -111,6 +111,8 @@ class Mission:
     origin: GeoOrigin | None
     gps_denied: bool
     signing: SigningSpec | None
+    #: fewest UAVs that must be ready in the air for the search to start (None: at least one)
+    fleet_min: int | None = None
 
     @property
     def step_duration_s(self) -> float:
@@ -150,6 +152,7 @@ _TOP_KEYS = (
     "description",
     "world",
     "fleet",
+    "fleet_min",
     "network",
     "sensor",
     "flight",
@@ -793,6 +796,9 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     network = top.get("network")
     if network is not None:
         network = _endpoint(doc, network, ("network",))
+    fleet_min = top.get("fleet_min")
+    if fleet_min is not None:
+        fleet_min = _integer(doc, fleet_min, ("fleet_min",), lo=1, hi=len(fleet))
     name = top.get("name", Path(source).stem)
     description = top.get("description", "") or ""
     if not isinstance(description, str):
@@ -813,6 +819,7 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
         origin=_origin(doc, world_d.get("origin")),
         gps_denied=_boolean(doc, world_d.get("gps_denied", True), ("world", "gps_denied")),
         signing=_signing(doc, top.get("signing"), base_dir),
+        fleet_min=fleet_min,
     )
 
 

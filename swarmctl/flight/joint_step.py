@@ -144,7 +144,8 @@ class JointSteps:
         await self.reactions.ticking(asyncio.gather(*(self.reactions.touch_down(u) for u in uavs)))
 
     async def emergency_land(self) -> None:
-        """Ctrl-C, abort or a fatal error: every armed UAV holds where it is and is told to land,
+        """Any end of the mission (after the homecoming too, for what it did not land: failed,
+        lost, refused): every armed UAV holds where it is and is told to land,
         again and again until the autopilot confirms LAND or its link is gone (bounded by the
         landing wait); the stream stays fed until then (an unfed offboard stream is a
         failsafe of its own). Those that never confirmed are named in a ``failsafe`` event
@@ -156,7 +157,7 @@ class JointSteps:
             if u not in flying or u.failed:
                 u.vehicle.stop_stream()
         confirmed = await self.reactions.ticking(
-            asyncio.gather(*(self._land_until_confirmed(u) for u in flying))
+            asyncio.gather(*(self.land_until_confirmed(u) for u in flying))
         )
         for u, ok in zip(flying, confirmed, strict=True):
             if not ok:
@@ -164,7 +165,9 @@ class JointSteps:
                     u, "land_unconfirmed", "no LAND confirmed before the controller left"
                 )
 
-    async def _land_until_confirmed(self, u: Uav) -> bool:
+    async def land_until_confirmed(self, u: Uav) -> bool:
+        """LAND (the flavour's land mode) again and again until the autopilot confirms it,
+        while the link lasts and at most the landing wait; True when confirmed."""
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.state.timing.land_timeout_s
         while u.vehicle.link_ok and loop.time() < deadline:

@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 from pathlib import Path
 
+from swarmctl.errors import UserError
 from swarmctl.fleet.vehicle import Vehicle
 from swarmctl.flight.feedforward import FeedForward
 from swarmctl.flight.joint_step import JointSteps
@@ -30,6 +32,8 @@ from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import MissionAborted, Uav
 from swarmctl.mission import Mission
 from swarmctl.records import EventLog
+
+log = logging.getLogger(__name__)
 
 
 class MissionLoop:
@@ -79,7 +83,9 @@ class MissionLoop:
         self.preflight = Preflight(self.state, self.recorder, self.reactions, self.steps)
 
     async def run(self) -> int:
-        """Preflight, search, homecoming and landing; records closed on every path."""
+        """Preflight, search, homecoming and landing; records closed on every path, and on
+        every path (done, fleet lost, abort, Ctrl-C, a fatal error) no UAV is left armed in
+        the air without a confirmed land command or a ``land_unconfirmed`` failsafe."""
         s = self.state
         code = 0
         try:
@@ -88,18 +94,32 @@ class MissionLoop:
                     await self.preflight.run()
                     await self.steps.search()
                     await self.steps.come_home()
-                except asyncio.CancelledError:
+                except (asyncio.CancelledError, KeyboardInterrupt):
                     s.end_reason = "interrupted"
                     code = 130
-                    with contextlib.suppress(Exception, asyncio.CancelledError):
-                        await asyncio.shield(self.steps.emergency_land())
+                    await self._land_the_rest()
                     raise
                 except MissionAborted as exc:
                     s.end_reason = s.end_reason or "aborted"
                     s.view.note(f"mission aborted: {exc}")
-                    with contextlib.suppress(Exception):
-                        await self.steps.emergency_land()
                     code = 1
+                except UserError:
+                    s.end_reason = "aborted"
+                    code = 2
+                    await self._land_the_rest()
+                    raise
+                except Exception as exc:  # a bug: land first, then say where it was
+                    log.error("the mission loop failed", exc_info=exc)
+                    s.end_reason = "error"
+                    s.view.note(f"mission failed: {exc!r}")
+                    code = 1
+                await self._land_the_rest()
         finally:
             self.recorder.finish(code)
         return code
+
+    async def _land_the_rest(self) -> None:
+        """The emergency landing, shielded from a second cancellation (a second Ctrl-C) and
+        never raising: it is the last thing the flight does before the report."""
+        with contextlib.suppress(Exception, asyncio.CancelledError):
+            await asyncio.shield(self.steps.emergency_land())

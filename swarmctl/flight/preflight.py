@@ -8,7 +8,7 @@ import functools
 from collections.abc import Awaitable, Callable
 
 from swarmctl import events as ev
-from swarmctl.fleet.commands import CommandError
+from swarmctl.fleet.commands import MAV_RESULT_ACCEPTED, CommandError
 from swarmctl.fleet.vehicle import VehicleTimeoutError
 from swarmctl.flight.joint_step import JointSteps
 from swarmctl.flight.reactions import Reactions
@@ -24,6 +24,15 @@ TAKEOFF_TOLERANCE_M = 0.3
 #: vehicle seconds between attempts of a command the autopilot refused for now
 RETRY_WAIT_S = 1.0
 MAV_RESULT_TEMPORARILY_REJECTED = 1
+#: refusals of the moment, retried within the readiness wait: no ack (None: lost in a crowded
+#: network), ACCEPTED but not shown by the heartbeat in time, TEMPORARILY_REJECTED
+TRANSIENT = frozenset({None, MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTED})
+#: UAVs between arming and an accepted takeoff (and switching to offboard) at once. An armed
+#: UAV that waits disarms by itself (PX4 COM_DISARM_PRESLEEP, ArduPilot DISARM_DELAY: 10 s),
+#: so a fleet is armed in waves that each take off at once, not armed all together; 32 keeps
+#: a wave's commands and acks (a few per UAV, 1-2 heartbeat periods to confirm) within one
+#: tick of the link and of the mock, and 250 UAVs start in 8 waves.
+PREFLIGHT_WAVE = 32
 TAKEOFF_SETTLE_S = 1.0
 
 
@@ -85,28 +94,49 @@ class Preflight:
             v.add_listener("OBSTACLE_DISTANCE", functools.partial(self.reactions.perceive, u))
             v.add_listener("LANDING_TARGET", functools.partial(self.reactions.perceive, u))
             v.add_listener("STATUSTEXT", functools.partial(self.reactions.statustext, u))
-        await self.reactions.ticking(asyncio.gather(*(self._prepare(u) for u in s.uavs.values())))
-        for u in s.uavs.values():
+        waves = asyncio.Semaphore(PREFLIGHT_WAVE)
+        await self.reactions.ticking(
+            asyncio.gather(*(self._prepare(u, waves) for u in s.uavs.values()))
+        )
+        ready = self._enough([u for u in s.uavs.values() if not u.failed])
+        for u in ready:
             s.boot0[u.id] = u.vehicle.time_boot_s or 0.0
-        observations = await self.steps.fly_to({u.id: u.start for u in s.uavs.values()}, True)
-        scans = {uid: obs for uid, obs in observations.items() if obs is not None}
-        missing = [uid for uid in observations if uid not in scans]
-        if missing:
-            raise MissionAborted(f"no perception (OBSTACLE_DISTANCE) from {', '.join(missing)}")
-        engine = self._make_engine()
+        observations = await self.steps.fly_to({u.id: u.start for u in ready}, True)
+        for u in ready:
+            if observations.get(u.id) is None and not u.failed:
+                await self._leave(u, "no perception (OBSTACLE_DISTANCE) at the start cell")
+        ready = self._enough([u for u in ready if not u.failed])
+        scans = {u.id: observations[u.id] for u in ready}
+        engine = self._make_engine(tuple(scans))
         s.engine = engine
         engine.start(scans)
-        for u in s.uavs.values():
+        for u in ready:
             u.vehicle.target_guard = lambda cell, u=u: self.reactions.guard(u, cell)
             self.recorder.set_state(u, UavState.SEARCHING)
         self.steps.after_advance(scans)
 
-    def _make_engine(self) -> MissionEngine:
+    def _enough(self, ready: list[Uav]) -> list[Uav]:
+        """The UAVs that made it, if they are at least ``fleet_min`` (default: one)."""
+        s = self.state
+        needed = s.mission.fleet_min or 1
+        if len(ready) < needed:
+            left = [u for u in s.uavs.values() if u.failed]
+            why = "; ".join(f"{u.id}: {u.failed}" for u in left[:3])
+            more = f" and {len(left) - 3} more" if len(left) > 3 else ""
+            raise MissionAborted(
+                f"only {len(ready)} of {len(s.uavs)} UAVs ready, fleet_min is {needed} "
+                f"({why}{more})"
+            )
+        return ready
+
+    def _make_engine(self, agents: tuple[str, ...]) -> MissionEngine:
+        """The engine over the UAVs that made it through preflight, in fleet order: with the
+        whole fleet, exactly bench's engine."""
         m = self.state.mission
         config = EngineConfig(
             shape=m.world.shape,
-            agents=tuple(self.state.uavs),
-            starts=dict(m.starts),
+            agents=agents,
+            starts={uid: m.starts[uid] for uid in agents},
             sensor=m.sensor,
             n_victims=len(m.world.victims),
             max_steps=m.limits.max_steps,
@@ -120,22 +150,25 @@ class Preflight:
     async def _until_accepted(
         self, u: Uav, command: Callable[[], Awaitable[None]], deadline: float
     ) -> None:
-        """Run ``command`` again while the autopilot answers TEMPORARILY_REJECTED (a vehicle
-        still settling, a loop that stalled at start-up), until ``deadline``; anything else
-        (DENIED, FAILED, no ack) is final."""
+        """Run ``command`` again while the refusal is one of the moment (``TRANSIENT``: a
+        vehicle still settling, a loop that stalled at start-up, an ack lost in a crowded
+        network), until ``deadline`` or the link is gone; DENIED, FAILED and UNSUPPORTED are
+        final."""
         loop = asyncio.get_running_loop()
         while True:
             try:
                 await command()
                 return
             except CommandError as exc:
-                if exc.result != MAV_RESULT_TEMPORARILY_REJECTED or loop.time() >= deadline:
+                if exc.result not in TRANSIENT or not u.link_ok or loop.time() >= deadline:
                     raise
                 self.recorder.emit(ev.Retry(u.id, exc.call, str(exc)))
                 await asyncio.sleep(RETRY_WAIT_S / self.state.speedup)
 
-    async def _prepare(self, u: Uav) -> None:
-        """Ready, arm, take off, enter offboard: waits on what the autopilot says."""
+    async def _prepare(self, u: Uav, waves: asyncio.Semaphore) -> None:
+        """Ready, arm, take off, enter offboard: waits on what the autopilot says. Arming to
+        takeoff-accepted and the offboard switch hold one of ``waves``' places; readiness and
+        the climb do not. A UAV that does not make it leaves the mission (``_leave``)."""
         v, alt = u.vehicle, self.state.mission.flight.altitude_m
         timing = self.state.timing
         try:
@@ -151,20 +184,32 @@ class Preflight:
                     self.recorder.set_state(u, UavState.ARMED)
                 await v.takeoff(alt)
 
-            await self._until_accepted(u, arm_and_take_off, deadline)
+            async with waves:
+                await self._until_accepted(u, arm_and_take_off, deadline)
             self.recorder.set_state(u, UavState.TAKEOFF)
             if not await v.wait_altitude(
                 alt, TAKEOFF_TOLERANCE_M, timing.takeoff_timeout_s, TAKEOFF_SETTLE_S
             ):
-                raise MissionAborted(
-                    f"{u.id}: did not settle at {alt:g} m after takeoff "
-                    f"(at {v.altitude_m if v.altitude_m is not None else float('nan'):.2f} m)"
-                )
+                at = v.altitude_m if v.altitude_m is not None else float("nan")
+                await self._leave(u, f"did not settle at {alt:g} m after takeoff (at {at:.2f} m)")
+                return
             u.target = u.start
             v.set_target(u.start, alt)
-            await v.start_offboard()
+            async with waves:
+                await self._until_accepted(u, v.start_offboard, deadline)
         except VehicleTimeoutError as exc:  # its message names the system
-            raise MissionAborted(f"{u.id}: {exc}") from exc
+            await self._leave(u, str(exc))
+            return
         except (CommandError, TimeoutError) as exc:
-            raise MissionAborted(f"{u.id} (system {v.sysid}): {exc}") from exc
+            await self._leave(u, f"system {v.sysid}: {exc}")
+            return
         self.recorder.emit(ev.TakeOff(u.id, list(u.start)))
+
+    async def _leave(self, u: Uav, reason: str) -> None:
+        """``u`` leaves the mission before the search: a ``failed`` event with the reason
+        (the report's ``failed`` column), and, if it is armed, a land command until
+        confirmed (bounded), so what did not make it does not stay in the air; the landing at
+        the mission's end tries again and reports it if it never confirmed."""
+        self.reactions.fail(u, f"preflight: {reason}")
+        if u.vehicle.armed:
+            await self.steps.land_until_confirmed(u)

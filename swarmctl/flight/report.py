@@ -47,6 +47,7 @@ def build_report(
     end: Mapping[str, Any] = {}
     uavs: dict[str, dict[str, Any]] = {}
     victims: list[dict[str, Any]] = []
+    searched: set[str] = set()  # UAVs that reached the search (the engine's agents)
     explored = 0
 
     def uav(uid: str) -> dict[str, Any]:
@@ -85,6 +86,8 @@ def build_report(
             u.update(sysid=e.get("sysid"), autopilot=e.get("autopilot"), endpoint=e.get("endpoint"))
         elif kind == ev.StateChange.TYPE:
             uav(e["uav"])["state"] = e.get("to")
+            if e.get("to") == "searching":
+                searched.add(e["uav"])
         elif kind == ev.Decision.TYPE:
             uav(e["uav"])["steps"] += 1
         elif kind in (ev.Arrived.TYPE, ev.Landed.TYPE, ev.TakeOff.TYPE):
@@ -118,6 +121,11 @@ def build_report(
     if reachable_cells:
         percent = round(min(100.0, 100.0 * explored / reachable_cells), 1)
     rows = list(uavs.values())
+    left = [
+        {"uav": u["id"], "reason": u["failed"]}
+        for u in rows
+        if u["id"] not in searched and u["failed"]
+    ]
     return {
         "schema": SCHEMA_VERSION,
         "mission": start.get("mission"),
@@ -141,6 +149,7 @@ def build_report(
             "reachable_cells": reachable_cells,
             "percent": percent,
         },
+        "fleet": {"listed": len(rows), "searched": len(searched), "left_in_preflight": left},
         "uavs": rows,
         "totals": {
             "distance_m": round(sum(u["distance_m"] for u in rows), 2),
@@ -167,6 +176,7 @@ def render_markdown(report: Mapping[str, Any]) -> str:
         f"mission time {_num(report['mission_time_s'])} s, "
         f"wall time {_num(report['wall_time_s'])} s",
         f"- victims found: {v['found']}/{v['total']}",
+        *_fleet_line(report),
         f"- explored cells: {cov['explored_cells']}{pct}",
         f"- collisions {tot['collisions']}, setpoints refused {tot['setpoints_refused']}, "
         f"links lost {tot['links_lost']}, failed UAVs {tot['failed']}, "
@@ -208,6 +218,15 @@ def write_report(directory: str | Path, report: Mapping[str, Any]) -> tuple[Path
     json_path.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     md_path.write_text(render_markdown(report), encoding="utf-8")
     return json_path, md_path
+
+
+def _fleet_line(report: Mapping[str, Any]) -> list[str]:
+    """One line when not every UAV listed flew the search: how many did, who left and why."""
+    fleet = report.get("fleet")
+    if not fleet or not fleet["left_in_preflight"]:
+        return []
+    left = "; ".join(f"{x['uav']} ({x['reason']})" for x in fleet["left_in_preflight"])
+    return [f"- fleet: {fleet['searched']} of {fleet['listed']} UAVs searched; left: {left}"]
 
 
 def _num(value: float | None) -> str:
