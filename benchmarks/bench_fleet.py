@@ -18,7 +18,8 @@ until it breaks or reaches N: how many reached offboard, its CPU and RSS.
 Targets: 250 UAVs at >= 10 Hz, p99 < 100 ms, all searching; <= 0.12 % of a core and <= 0.3 MiB
 per UAV at 250.
 
-    python benchmarks/bench_fleet.py [--sizes 64,128,250] [--window-s 40] [--topologies shared,ports]
+    python benchmarks/bench_fleet.py [--sizes 64,128,250] [--window-s 40]
+        [--topologies shared,ports] [--no-mavsdk]
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import sys
 import tempfile
 import textwrap
 import time
+from collections.abc import Coroutine
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
@@ -51,6 +53,8 @@ SET_POSITION_TARGET_LOCAL_NED = 84
 CONTROLLER_SYSID = 255
 #: MAVSDK sizes tried, up to the benchmark's N (each in its own process, bounded)
 MAVSDK_STEPS = (8, 16, 32, 64, 128, 250)
+#: wall seconds a flight may take beyond its search window (connect, preflight, homecoming)
+FLIGHT_MARGIN_S = 60.0
 
 
 def write_mission(folder: Path, n: int) -> Path:
@@ -144,20 +148,31 @@ def fleet_searching_s(events_path: Path) -> tuple[float | None, int]:
     return done, len(set(first)) if searching else 0
 
 
+async def bounded(flight: Coroutine[object, object, int], limit_s: float) -> int:
+    """The flight, cancelled after ``limit_s`` (its emergency landing still runs: exit 130)."""
+    try:
+        return await asyncio.wait_for(flight, limit_s)
+    except TimeoutError:
+        return 130
+
+
 def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[str, float]:
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     r0, w0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
     code = asyncio.run(
-        fly(
-            FlyOptions(
-                mission_path=mission,
-                logs_dir=logs,
-                live=False,
-                max_wall_s=window_s,
-                connect_timeout_s=30.0,
-                speedup=1.0,
-                out=io.StringIO(),
-            )
+        bounded(
+            fly(
+                FlyOptions(
+                    mission_path=mission,
+                    logs_dir=logs,
+                    live=False,
+                    max_wall_s=window_s,
+                    connect_timeout_s=30.0,
+                    speedup=1.0,
+                    out=io.StringIO(),
+                )
+            ),
+            window_s + FLIGHT_MARGIN_S,
         )
     )
     r1, wall = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - w0
@@ -190,38 +205,63 @@ MAVSDK_SCRIPT = textwrap.dedent(
     """
     import asyncio, resource, sys, time
     import mavsdk
-    from mavsdk import ComponentType, Configuration
-    from mavsdk.asyncio import Mavsdk
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.offboard import OffboardAsync, PositionNedYaw
+    from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
     mavsdk.log_subscribe(lambda *a: True)
-    port, n, window, limit = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
-    async def fly_one(system, i):
-        action, offboard = ActionAsync(system), OffboardAsync(system)
-        await action.arm()
-        await action.takeoff()
-        await asyncio.sleep(6.0)
-        await offboard.set_position_ned(PositionNedYaw(0.0, 0.0, -1.5, 0.0))
-        await offboard.start()
+    port, n = int(sys.argv[1]), int(sys.argv[2])
+    window, limit = float(sys.argv[3]), float(sys.argv[4])
+    HOLD = PositionNedYaw(0.0, 0.0, -1.5, 0.0)
+    async def retried(call, until):
+        while True:
+            try:
+                return await call()
+            except Exception:
+                if time.monotonic() > until:
+                    raise
+                await asyncio.sleep(0.5)
+    async def fly_one(system, until):
+        tel, action, offboard = TelemetryAsync(system), ActionAsync(system), OffboardAsync(system)
+        await retried(action.arm, until)  # a tunnel has no GPS: no health_all_ok to wait for
+        await retried(action.takeoff, until)
+        while not await tel.in_air():
+            if time.monotonic() > until:
+                raise TimeoutError("in_air")
+            await asyncio.sleep(0.5)
+        await offboard.set_position_ned(HOLD)
+        await retried(offboard.start, until)
         return True
+    async def stream(system, stop):
+        # MAVSDK 4 sent no setpoint of its own after offboard.start() here (the mock's log:
+        # offboard lost 1 s later), so the script streams them, 20 Hz, as a mission would
+        offboard = OffboardAsync(system)
+        while time.monotonic() < stop:
+            await offboard.set_position_ned(HOLD)
+            await asyncio.sleep(0.05)
     async def main():
         t0 = time.monotonic()
+        until = t0 + limit
         m = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         await m.add_any_connection(f"udpin://127.0.0.1:{port}")
-        systems, deadline = [], time.monotonic() + limit
-        while len(systems) < n and time.monotonic() < deadline:
+        systems = []
+        while len(systems) < n and time.monotonic() < until:
             await asyncio.sleep(0.5)
-            systems = [s for s in m.systems() if s.has_autopilot()]
-        results = await asyncio.wait_for(
-            asyncio.gather(*(fly_one(s, i) for i, s in enumerate(systems)),
-                           return_exceptions=True), limit)
+            systems = [s for s in await m.get_systems() if await s.has_autopilot()]
+        results = await asyncio.gather(*(fly_one(s, until) for s in systems),
+                                       return_exceptions=True)
         flying = sum(r is True for r in results)
-        errors = sorted({type(r).__name__ + ': ' + str(r)[:60] for r in results if r is not True})
+        errors = sorted({type(r).__name__ + ": " + str(r)[:50] for r in results if r is not True})
         r0, w0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
-        await asyncio.sleep(window)
+        flown = [s for s, r in zip(systems, results) if r is True]
+        await asyncio.gather(*(stream(s, w0 + window) for s in flown))
         r1, wall = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - w0
         cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-        print(f"found={len(systems)} offboard={flying} cpu_pct={100 * cpu / wall:.1f} "
+        modes = await asyncio.gather(*(TelemetryAsync(s).flight_mode() for s in systems),
+                                     return_exceptions=True)
+        still = sum(x == FlightMode.OFFBOARD for x in modes)
+        print(f"found={len(systems)} offboard={flying} still_offboard={still} "
+              f"cpu_pct={100 * cpu / wall:.1f} "
               f"rss_mib={r1.ru_maxrss / 1024:.0f} setup_s={w0 - t0:.1f} "
               f"errors={errors[:2]}", flush=True)
     asyncio.run(main())
@@ -255,7 +295,7 @@ def run_mavsdk(n: int, window_s: float, limit_s: float) -> tuple[str, bool]:
         finally:
             stop(mock)
     line = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else "(no output)"
-    ok = f"offboard={n} " in line and proc.returncode in (0, -6, -11)
+    ok = f"still_offboard={n} " in line
     return f"{line} exit={proc.returncode}", ok
 
 

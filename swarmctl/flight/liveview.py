@@ -63,16 +63,20 @@ class LiveView:
         self._last_draw = -float("inf")
         self._last: Snapshot | None = None
 
-    def update(self, snap: Snapshot, force: bool = False) -> None:
-        """Show ``snap`` if the pacing allows it (or ``force``)."""
-        self._last = snap
-        now = time.monotonic()
+    def due(self) -> bool:
+        """The pacing would show a new snapshot now: building one for nothing is one row per
+        UAV on every tick."""
         interval = (
             self.config.redraw_interval_s if self.tty else self.config.plain_status_interval_s
         )
-        if not force and now - self._last_draw < interval:
+        return time.monotonic() - self._last_draw >= interval
+
+    def update(self, snap: Snapshot, force: bool = False) -> None:
+        """Show ``snap`` if the pacing allows it (or ``force``)."""
+        self._last = snap
+        if not force and not self.due():
             return
-        self._last_draw = now
+        self._last_draw = time.monotonic()
         if self.tty:
             self._redraw(render_table(snap))
         else:

@@ -58,7 +58,9 @@ class LoopTiming:
     """Wall-clock pacing of the loop, derived from the mission's flight spec and the speedup.
 
     Attributes:
-        tick_s: one loop iteration (poll the fleet, feed the watchdogs).
+        tick_s: one loop iteration (poll the fleet, feed the watchdogs): one setpoint period
+            of the stream (at most 5 ms): each tick walks every UAV, and more often than
+            setpoints leave and positions arrive only costs CPU (250 UAVs at speedup 1).
         watchdog_s: setpoint stream deadline each feed grants.
         step_timeout_s: longest a joint step may take before a UAV counts as stuck.
         perception_timeout_s: longest wait for the first scan after arrival.
@@ -95,7 +97,7 @@ class LoopTiming:
         step_sim_s = mission.cell_size_m / mission.flight.speed_mps
         descent_sim_s = mission.flight.altitude_m / LAND_SPEED_MPS
         return cls(
-            tick_s=0.005,
+            tick_s=max(0.005, 1.0 / (mission.flight.setpoint_rate_hz * speedup)),
             watchdog_s=0.5,
             step_timeout_s=max(1.0, 8.0 * step_sim_s / speedup),
             perception_timeout_s=max(0.5, 20.0 / mission.flight.setpoint_rate_hz / speedup),

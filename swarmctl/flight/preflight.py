@@ -152,15 +152,15 @@ class Preflight:
     ) -> None:
         """Run ``command`` again while the refusal is one of the moment (``TRANSIENT``: a
         vehicle still settling, a loop that stalled at start-up, an ack lost in a crowded
-        network), until ``deadline`` or the link is gone; DENIED, FAILED and UNSUPPORTED are
-        final."""
+        network, a link that flapped under load), until ``deadline``; DENIED, FAILED and
+        UNSUPPORTED are final."""
         loop = asyncio.get_running_loop()
         while True:
             try:
                 await command()
                 return
             except CommandError as exc:
-                if exc.result not in TRANSIENT or not u.link_ok or loop.time() >= deadline:
+                if exc.result not in TRANSIENT or loop.time() >= deadline:
                     raise
                 self.recorder.emit(ev.Retry(u.id, exc.call, str(exc)))
                 await asyncio.sleep(RETRY_WAIT_S / self.state.speedup)
@@ -179,6 +179,8 @@ class Preflight:
             async def arm_and_take_off() -> None:
                 # an armed vehicle left waiting disarms by itself (COM_DISARM_PRESLEEP and
                 # the like), and then refuses the takeoff for now: arm it again first
+                if v.in_air:  # an earlier attempt's takeoff went through, its ack did not
+                    return
                 if not v.armed:
                     await v.arm()
                     self.recorder.set_state(u, UavState.ARMED)

@@ -41,8 +41,12 @@ class Recorder:
             self.emit(ev.StateChange(u.id, u.state.value, state.value))
             u.state = state
 
-    def refresh_view(self) -> None:
+    def refresh_view(self, force: bool = False) -> None:
+        """A new snapshot for the live view when it is due (``force``: build it anyway, the
+        last one before the view closes)."""
         s = self.state
+        if not force and not s.view.due():
+            return
         engine = s.engine
         rows = tuple(
             UavRow(
@@ -103,6 +107,7 @@ class Recorder:
         }
         report = build_report(s.history, figures, s.reachable_cells)
         write_report(s.records, report)
+        self.refresh_view(force=True)
         s.view.close()
         out = s.options.out or stdout()
         out.write("\n" + render_markdown(report))
