@@ -156,8 +156,23 @@ async def bounded(flight: Coroutine[object, object, int], limit_s: float) -> int
         return 130
 
 
+def peak_rss_mib() -> float:
+    """This process's peak RSS since the last ``reset_peak_rss`` (VmHWM)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    raise RuntimeError("no VmHWM in /proc/self/status")
+
+
+def reset_peak_rss() -> None:
+    """Start the peak over (Linux ``clear_refs`` 5): each size's flight is measured alone, not
+    with the previous size's flight or tlog analysis."""
+    Path("/proc/self/clear_refs").write_text("5\n")
+
+
 def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[str, float]:
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    reset_peak_rss()
+    rss0 = peak_rss_mib()
     r0, w0 = resource.getrusage(resource.RUSAGE_SELF), time.monotonic()
     code = asyncio.run(
         bounded(
@@ -176,6 +191,7 @@ def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[s
         )
     )
     r1, wall = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - w0
+    rss = peak_rss_mib()
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     (flight,) = list(logs.iterdir())
     times = setpoint_times(flight / "flight.tlog")
@@ -183,7 +199,6 @@ def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[s
     gaps = np.concatenate([np.diff(ts) for ts in streams]) if streams else np.array([np.nan])
     rates = [(len(ts) - 1) / (ts[-1] - ts[0]) for ts in streams] or [float("nan")]
     searching_s, searching = fleet_searching_s(flight / "events.jsonl")
-    rss = r1.ru_maxrss / 1024
     return {
         "exit": code,
         "wall_s": wall,
@@ -191,7 +206,7 @@ def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[s
         "cpu_pct": 100.0 * cpu / wall,
         "rss_mib": rss,
         "rss_mib_per_uav": rss / n,
-        "rss_added_mib_per_uav": (rss - rss0) / n,
+        "rss_added_mib_per_uav": (rss - rss0) / n,  # over the process before the flight
         "uavs_streamed": len(times),
         "rate_hz_min": float(min(rates)),
         "rate_hz_median": float(np.median(rates)),

@@ -17,6 +17,7 @@ from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import MissionAborted, Uav, UavState
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
+from swarmctl.wire.sensor import Observation
 
 #: takeoff is done when the altitude has stayed this close to the mission's for this many
 #: vehicle seconds (passing through the band on the way to another altitude does not count)
@@ -101,12 +102,12 @@ class Preflight:
         ready = self._enough([u for u in s.uavs.values() if not u.failed])
         for u in ready:
             s.boot0[u.id] = u.vehicle.time_boot_s or 0.0
-        observations = await self.steps.fly_to({u.id: u.start for u in ready}, True)
+        scans = await self._first_scans(ready)
         for u in ready:
-            if observations.get(u.id) is None and not u.failed:
+            if u.id not in scans and not u.failed:
                 await self._leave(u, "no perception (OBSTACLE_DISTANCE) at the start cell")
         ready = self._enough([u for u in ready if not u.failed])
-        scans = {u.id: observations[u.id] for u in ready}
+        scans = {u.id: scans[u.id] for u in ready}
         engine = self._make_engine(tuple(scans))
         s.engine = engine
         engine.start(scans)
@@ -114,6 +115,22 @@ class Preflight:
             u.vehicle.target_guard = lambda cell, u=u: self.reactions.guard(u, cell)
             self.recorder.set_state(u, UavState.SEARCHING)
         self.steps.after_advance(scans)
+
+    async def _first_scans(self, ready: list[Uav]) -> dict[str, Observation]:
+        """Each UAV's first scan holding its start cell; asked again for those still without
+        one (a loaded loop or network delays a scan beyond one step's wait) until the
+        readiness wait runs out."""
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + self.state.timing.setup_timeout_s
+        scans: dict[str, Observation] = {}
+        waiting = ready
+        while waiting:
+            got = await self.steps.fly_to({u.id: u.start for u in waiting}, True)
+            scans.update({uid: obs for uid, obs in got.items() if obs is not None})
+            waiting = [u for u in waiting if u.id not in scans and not u.failed]
+            if loop.time() >= deadline:
+                break
+        return scans
 
     def _enough(self, ready: list[Uav]) -> list[Uav]:
         """The UAVs that made it, if they are at least ``fleet_min`` (default: one)."""

@@ -47,6 +47,11 @@ class Reactions:
         finally:
             if not task.done():
                 task.cancel()
+                # owned to the end: awaited, its outcome taken (a cancelled gather's error
+                # would otherwise be logged as never retrieved)
+                await asyncio.wait({task})
+                with contextlib.suppress(asyncio.CancelledError):
+                    task.exception()
 
     def tick(self) -> None:
         """Feed the watchdogs, track distance, detect failures and battery levels; a side task
