@@ -35,6 +35,8 @@ TRANSIENT = frozenset({None, MAV_RESULT_ACCEPTED, MAV_RESULT_TEMPORARILY_REJECTE
 #: tick of the link and of the mock, and 250 UAVs start in 8 waves.
 PREFLIGHT_WAVE = 32
 TAKEOFF_SETTLE_S = 1.0
+#: joint-step waits for the first scans at the start cells before a UAV without one leaves
+FIRST_SCAN_ROUNDS = 3
 
 
 class Preflight:
@@ -117,18 +119,16 @@ class Preflight:
         self.steps.after_advance(scans)
 
     async def _first_scans(self, ready: list[Uav]) -> dict[str, Observation]:
-        """Each UAV's first scan holding its start cell; asked again for those still without
-        one (a loaded loop or network delays a scan beyond one step's wait) until the
-        readiness wait runs out."""
-        loop = asyncio.get_running_loop()
-        deadline = loop.time() + self.state.timing.setup_timeout_s
+        """Each UAV's first scan holding its start cell; asked again, ``FIRST_SCAN_ROUNDS``
+        times at most, for those still without one (a loaded loop or network delays a scan
+        beyond one step's wait): the whole fleet waits for them, so not for long."""
         scans: dict[str, Observation] = {}
         waiting = ready
-        while waiting:
+        for _ in range(FIRST_SCAN_ROUNDS):
             got = await self.steps.fly_to({u.id: u.start for u in waiting}, True)
             scans.update({uid: obs for uid, obs in got.items() if obs is not None})
             waiting = [u for u in waiting if u.id not in scans and not u.failed]
-            if loop.time() >= deadline:
+            if not waiting:
                 break
         return scans
 
