@@ -115,6 +115,8 @@ class Mission:
     victims_random: int | None = None
     """``world.victims: {random: N}``: N victims drawn from the planner seed (the run's seed),
     redrawn whenever the seed changes; None = the file's fixed placement."""
+    #: fewest UAVs that must be ready in the air for the search to start (None: at least one)
+    fleet_min: int | None = None
 
     @property
     def step_duration_s(self) -> float:
@@ -169,6 +171,7 @@ _TOP_KEYS = (
     "description",
     "world",
     "fleet",
+    "fleet_min",
     "network",
     "sensor",
     "flight",
@@ -821,6 +824,9 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
     network = top.get("network")
     if network is not None:
         network = _endpoint(doc, network, ("network",))
+    fleet_min = top.get("fleet_min")
+    if fleet_min is not None:
+        fleet_min = _integer(doc, fleet_min, ("fleet_min",), lo=1, hi=len(fleet))
     name = top.get("name", Path(source).stem)
     description = top.get("description", "") or ""
     if not isinstance(description, str):
@@ -842,6 +848,7 @@ def mission_from_text(text: str, source: str, base_dir: Path) -> Mission:
         gps_denied=_boolean(doc, world_d.get("gps_denied", True), ("world", "gps_denied")),
         signing=_signing(doc, top.get("signing"), base_dir),
         victims_random=drawn,
+        fleet_min=fleet_min,
     )
     try:
         return mission._drawn()
