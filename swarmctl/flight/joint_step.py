@@ -74,6 +74,10 @@ class JointSteps:
             for uid, obs in observations.items():
                 u = self.state.uavs[uid]
                 if u.state == UavState.LOST and obs is not None and u.link_ok and not u.failed:
+                    if any(engine.positions[b] == tuple(obs.cell) for b in engine.live):
+                        # the engine gave its cell away while it was lost: it stays out until
+                        # the cell is its own again (the next step's scan asks again)
+                        continue
                     engine.rejoin(uid, obs)
                     self.recorder.set_state(u, UavState.SEARCHING)
         self.state.end_reason = engine.done_reason
