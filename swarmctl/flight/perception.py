@@ -16,7 +16,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import cast
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from swarmctl.wire.grid import Cell, in_bounds, ned_to_cell
 from swarmctl.wire.sensor import Observation, Scan, SensorModel
@@ -75,14 +77,14 @@ class PerceptionDecoder:
         self._pending_time_usec: int | None = None
         self._pending_victims: list[Cell] = []
 
-    def feed(self, msg: Any, cell: Cell) -> Observation | None:
+    def feed(self, msg: mavlink.MAVLink_message, cell: Cell) -> Observation | None:
         """Consume one message; ``cell`` is where the vehicle is (the scan's cell)."""
         kind = msg.get_type()
         if kind == "LANDING_TARGET":
-            self._landing_target(msg)
+            self._landing_target(cast(mavlink.MAVLink_landing_target_message, msg))
             return None
         if kind == "OBSTACLE_DISTANCE":
-            scan = self.decode_scan(msg)
+            scan = self.decode_scan(cast(mavlink.MAVLink_obstacle_distance_message, msg))
             if scan is None:
                 return None
             victims: tuple[Cell, ...] = ()
@@ -93,7 +95,7 @@ class PerceptionDecoder:
             return Observation(cell, scan, victims)
         return None
 
-    def decode_scan(self, msg: Any) -> Scan | None:
+    def decode_scan(self, msg: mavlink.MAVLink_obstacle_distance_message) -> Scan | None:
         """The :class:`Scan` an OBSTACLE_DISTANCE carries, or None (counted) if it is invalid.
 
         Distances beyond the model's range are read as "no obstacle" and ``max_distance`` is
@@ -128,7 +130,7 @@ class PerceptionDecoder:
         clipped = tuple(d if d == UNUSED_DISTANCE or d <= max_cm else max_cm + 1 for d in distances)
         return Scan(clipped, max_cm)
 
-    def _landing_target(self, msg: Any) -> None:
+    def _landing_target(self, msg: mavlink.MAVLink_landing_target_message) -> None:
         if msg.frame != FRAME_LOCAL_NED:
             self._bad("frame", f"LANDING_TARGET frame {msg.frame}, expected 1")
             return
