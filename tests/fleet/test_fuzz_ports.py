@@ -19,6 +19,7 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from sitl_mock import MockConfig, MockFleet
 from swarmctl.fleet import Fleet, FleetConfig, Vehicle, VehicleConfig, VehicleSpec
+from tests.mavfuzz import mutated
 
 SPEEDUP = 5.0
 FUZZED_SYSID = 7
@@ -98,22 +99,11 @@ def frames(seed: int, count: int) -> list[bytes]:
         dialect = M1 if mutation == 5 else M
         mav = dialect.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         buf = bytearray(_message(rng, dialect).pack(mav))
-        if mutation == 1:  # bit flips
-            for _ in range(rng.randrange(1, 5)):
-                buf[rng.randrange(len(buf))] ^= 1 << rng.randrange(8)
-        elif mutation == 2:  # bad CRC
-            buf[-1] ^= 0xFF
-        elif mutation == 3:  # wrong payload length
-            buf[1] = rng.randrange(256)
-        elif mutation == 4:  # truncated
-            del buf[rng.randrange(1, len(buf)) :]
-        elif mutation == 6:  # unknown message id
-            buf[7:10] = rng.randrange(2**24).to_bytes(3, "little")
-        elif mutation == 7:  # garbage
-            buf = bytearray(rng.randrange(256) for _ in range(rng.randrange(1, 300)))
-        elif mutation == 8:  # several frames in one datagram, the last one cut
+        if mutation == 8:  # several frames in one datagram, the last one cut
             more = _message(rng, M).pack(M.MAVLink(None, sysid, compid))
             buf += more + more[: rng.randrange(len(more))]
+        else:  # 5 = MAVLink 1 (the dialect above), 0 = whole
+            buf = mutated(rng, buf, mutation)
         out.append(bytes(buf))
     return out
 

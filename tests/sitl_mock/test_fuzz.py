@@ -23,6 +23,7 @@ from pymavlink.dialects.v10 import ardupilotmega as M1
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from sitl_mock import MockFleet
+from tests.mavfuzz import mutated
 from tests.sitl_mock.clients import Pymav, fleet, mavutil, until
 
 EXTREMES = (
@@ -112,26 +113,15 @@ def frames(seed: int, count: int) -> list[bytes]:
     for _ in range(count):
         buf = bytearray(_message(rng).pack(v2))
         mutation = rng.randrange(8)
-        if mutation == 1:  # bit flips
-            for _ in range(rng.randrange(1, 5)):
-                buf[rng.randrange(len(buf))] ^= 1 << rng.randrange(8)
-        elif mutation == 2:  # bad CRC
-            buf[-1] ^= 0xFF
-        elif mutation == 3:  # wrong payload length
-            buf[1] = rng.randrange(256)
-        elif mutation == 4:  # truncated
-            del buf[rng.randrange(1, len(buf)) :]
-        elif mutation == 5:  # MAVLink 1 (the same kinds of message, where MAVLink 1 has them)
+        if mutation == 5:  # MAVLink 1 (the same kinds of message, where MAVLink 1 has them)
             cmd = M1.MAVLink_command_long_message(
                 1, 1, rng.choice(COMMANDS), 0, *[_value(rng) for _ in range(7)]
             )
             if rng.random() < 0.5:
                 cmd = M1.MAVLink_param_set_message(1, 1, rng.choice(PARAMS), _value(rng), 9)
             buf = bytearray(cmd.pack(v1))
-        elif mutation == 6:  # unknown message id
-            buf[7:10] = rng.randrange(2**24).to_bytes(3, "little")
-        elif mutation == 7:  # garbage
-            buf = bytearray(rng.randrange(256) for _ in range(rng.randrange(1, 300)))
+        else:
+            buf = mutated(rng, buf, mutation)
         out.append(bytes(buf))
     return out
 
