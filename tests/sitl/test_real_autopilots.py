@@ -111,7 +111,11 @@ def test_a_cut_link_marks_the_uav_lost_and_it_rejoins(tmp_path):
         assert code == 0, (flight / "report.md").read_text()
         types = [(e["type"], e.get("uav")) for e in _events(flight)]
         assert ("link_lost", "uav2") in types and ("link_regained", "uav2") in types
-        assert report["uavs"][1]["links_lost"] == 1
+        # at least the cut: under CI's full load a real SITL's heartbeats can also pause past
+        # the link-loss threshold once more (seen with PX4 SIH at speedup 5), a loss the
+        # controller rightly reports; the UAV without a cut keeps its link
+        assert report["uavs"][1]["links_lost"] >= 1
+        assert report["uavs"][0]["links_lost"] == 0
         assert report["victims"]["found"] == 2
         assert [u["touchdown"] for u in report["uavs"]] == ["landed and disarmed"] * 2
     if not any(os.environ.get(v) for v in BUILDS.values()):
