@@ -5,17 +5,15 @@ still lands; closing cancels and awaits everything, bounded."""
 from __future__ import annotations
 
 import asyncio
-import json
 import logging
 
 import pytest
 
 from sitl_mock.ports import free_udp_port
 from swarmctl.fleet import Fleet, FleetConfig, Vehicle, VehicleSpec
-from swarmctl.records import read_events
 from swarmctl.wire.tasks import TaskFailed, TaskOwner
 from tests.fleet.peer import PeerAutopilot, PeerConfig
-from tests.fly.conftest import fly_quickstart, told_to_land
+from tests.fly.conftest import assert_aborted_and_landed, fly_quickstart
 
 FAST = FleetConfig(discover_timeout_s=1.0, settle_s=0.3)
 
@@ -103,9 +101,4 @@ async def test_a_crashing_fleet_task_aborts_the_flight_and_lands_the_fleet(tmp_p
             await asyncio.sleep(0.01)
 
     monkeypatch.setattr(Vehicle, "_watch_link", crash_in_the_air)
-    code, flight = await fly_quickstart(tmp_path)
-    assert code == 1
-    end = read_events(flight / "events.jsonl").events[-1]
-    assert (end["type"], end["reason"]) == ("mission_end", "aborted")
-    assert json.loads((flight / "report.json").read_text())["end_reason"] == "aborted"
-    assert told_to_land(flight / "flight.tlog") == {1, 2}
+    assert_aborted_and_landed(*await fly_quickstart(tmp_path))

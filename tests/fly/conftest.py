@@ -62,3 +62,17 @@ def told_to_land(tlog: Path) -> set[int]:
                 if (m.param2, m.param3) == (4, 6):
                     told.add(m.target_system)
     return told
+
+
+def assert_aborted_and_landed(code: int, flight: Path) -> None:
+    """A quickstart flight that a crashed task aborted: exit 1, ``mission_end`` aborted in the
+    events and the report, and both UAVs told to land (PX4 LAND on the wire)."""
+    import json
+
+    from swarmctl.records import read_events
+
+    assert code == 1
+    end = read_events(flight / "events.jsonl").events[-1]
+    assert (end["type"], end["reason"]) == ("mission_end", "aborted")
+    assert json.loads((flight / "report.json").read_text())["end_reason"] == "aborted"
+    assert told_to_land(flight / "flight.tlog") == {1, 2}

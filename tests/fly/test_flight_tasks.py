@@ -4,15 +4,13 @@ among them aborts the flight, which still lands the fleet."""
 from __future__ import annotations
 
 import asyncio
-import json
 
 import pytest
 
 from swarmctl.flight.preflight import Preflight
 from swarmctl.flight.tasks import FlightTasks
 from swarmctl.flight.uav import MissionAborted
-from swarmctl.records import read_events
-from tests.fly.conftest import fly_quickstart, told_to_land
+from tests.fly.conftest import assert_aborted_and_landed, fly_quickstart
 
 
 async def _crash() -> None:
@@ -49,10 +47,4 @@ async def test_a_crashing_side_task_aborts_the_flight_and_lands_the_fleet(tmp_pa
         self.state.tasks.spawn("test crash", _crash())
 
     monkeypatch.setattr(Preflight, "run", preflight_then_crash)
-    code, flight = await fly_quickstart(tmp_path)
-    assert code == 1
-    end = read_events(flight / "events.jsonl").events[-1]
-    assert (end["type"], end["reason"]) == ("mission_end", "aborted")
-    assert json.loads((flight / "report.json").read_text())["end_reason"] == "aborted"
-    # both UAVs were told to land: DO_SET_MODE to PX4 LAND (main 4, sub 6) on the wire
-    assert told_to_land(flight / "flight.tlog") == {1, 2}
+    assert_aborted_and_landed(*await fly_quickstart(tmp_path))
