@@ -51,6 +51,8 @@ _IN_AIR_STATES = {2, 3, 4}  # in air, taking off, landing
 _IN_AIR_FALLBACK_ALTITUDE_M = 0.3
 #: a time_boot_ms this far behind the last one means the autopilot rebooted
 _REBOOT_BACKSTEP_S = 1.0
+#: a link check this much later than its interval ran after a stall of the controller's loop
+_LATE_CHECK_S = 0.25
 
 
 class VehicleTimeoutError(TimeoutError):
@@ -61,7 +63,8 @@ class VehicleTimeoutError(TimeoutError):
 class VehicleConfig:
     """Timing of one vehicle's link, commands and stream (wall-clock seconds)."""
 
-    heartbeat_timeout_s: float = 3.0
+    #: nothing heard from the autopilot this long: the link is lost
+    link_timeout_s: float = 3.0
     link_check_interval_s: float = 0.2
     command_timeout_s: float = 0.5
     command_retries: int = 3
@@ -120,7 +123,7 @@ class Vehicle:
         self.battery_min_percent: float | None = None
         self.home_known = False
         self.time_boot_s: float | None = None
-        self.last_heartbeat_s: float | None = None
+        self.last_heard_s: float | None = None  # wall time of the autopilot's last message
         self.link_ok = False
         self.target_cell: Cell | None = None
         self.refused = 0
@@ -278,6 +281,12 @@ class Vehicle:
             self.compid, self.autopilot = comp, msg.autopilot
             self.flavour = flavour_for(msg.autopilot)
         if comp == self.compid:
+            # any message of the autopilot proves the link, not only its heartbeat: PX4 SIH
+            # on a loaded machine sent heartbeats up to 1.9 s apart while its
+            # LOCAL_POSITION_NED never paused 0.25 s (docs/fly.md, Link loss)
+            self.last_heard_s = time.monotonic()
+            if not self.link_ok:
+                self._set_link(True)
             if self.streams is not None:
                 self.streams.heard(msg.get_msgId())
             check = _CHECKS.get(kind)
@@ -296,13 +305,10 @@ class Vehicle:
         self._updated.set()
 
     def _heartbeat(self, msg: mavlink.MAVLink_message) -> None:
-        self.last_heartbeat_s = time.monotonic()
         self.armed = bool(msg.base_mode & MAV_MODE_FLAG_SAFETY_ARMED)
         self.system_status = msg.system_status
         if self.flavour is not None and msg.base_mode & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             self.mode_name = self.flavour.mode_name(msg.custom_mode)
-        if not self.link_ok:
-            self._set_link(True)
 
     def _local_position(self, msg: mavlink.MAVLink_message) -> None:
         self.position_ned = (msg.x, msg.y, msg.z)
@@ -396,12 +402,24 @@ class Vehicle:
             self._call(self.on_link_change, ok)
 
     async def _watch_link(self) -> None:
+        """A link is lost after ``link_timeout_s`` without a message, judged only by a
+        check that ran on time: when the controller's own loop stalls, every socket holds
+        datagrams it has not read yet, and a late check would call every link lost at once.
+        The check after a late one judges, once the readers have had their turn (and so does
+        a late one after a late one: a loop that is always late still loses links)."""
+        interval = self.config.link_check_interval_s
+        previous, waited = time.monotonic(), False
         while True:
-            await asyncio.sleep(self.config.link_check_interval_s)
-            last = self.last_heartbeat_s
-            if self.link_ok and last is not None:
-                if time.monotonic() - last > self.config.heartbeat_timeout_s:
-                    self._set_link(False)
+            await asyncio.sleep(interval)
+            now = time.monotonic()
+            late = now - previous > interval + _LATE_CHECK_S
+            previous = now
+            waited = late and not waited
+            last = self.last_heard_s
+            if waited or not self.link_ok or last is None:
+                continue
+            if now - last > self.config.link_timeout_s:
+                self._set_link(False)
 
     async def _keep_streams(self) -> None:
         """Once the autopilot's flavour is known, ask for its telemetry and keep it coming."""
@@ -495,13 +513,15 @@ class Vehicle:
         since: list[float] = []
 
         def settled() -> bool:
-            alt = self.altitude_m
-            if alt is None or abs(alt - altitude_m) > tolerance_m:
+            # on the vehicle's clock (the altitude's own stamp): a SITL behind its speedup
+            # settles in the same simulated time
+            alt, now = self.altitude_m, self.time_boot_s
+            if alt is None or now is None or abs(alt - altitude_m) > tolerance_m:
                 since.clear()
                 return False
-            if not since:
-                since.append(time.monotonic())
-            return time.monotonic() - since[0] >= settle_s / self.config.time_scale
+            if not since or now < since[0]:  # entered the band, or the clock went back
+                since[:] = [now]
+            return now - since[0] >= settle_s
 
         return await self._wait_for(settled, timeout_s)
 

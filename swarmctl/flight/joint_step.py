@@ -218,12 +218,12 @@ class JointSteps:
             )
             self.reactions.feed_forward(u)
         waiting = set(targets)
-        deadline = time.monotonic() + self.state.timing.step_timeout_s
-        extended = False
+        timing = self.state.timing
+        clocks = {uid: _StepClock(self.state.uavs[uid], self.state.speedup) for uid in waiting}
         while waiting:
             self.reactions.tick()
             for uid in list(waiting):
-                u = self.state.uavs[uid]
+                u, clock = self.state.uavs[uid], clocks[uid]
                 if not u.link_ok or u.failed:
                     waiting.discard(uid)
                     continue
@@ -233,20 +233,18 @@ class JointSteps:
                         u.capture_after_us = int((u.vehicle.time_boot_s or 0.0) * 1e6)
                 if u.arrived and (not capture or u.observation is not None):
                     waiting.discard(uid)
-            if not waiting:
-                break
-            if time.monotonic() > deadline:
-                if extended or not capture:
-                    break
-                # stuck: take what it perceives where it is, the engine counts the collision
-                extended = True
-                deadline = time.monotonic() + self.state.timing.perception_timeout_s
-                for uid in waiting:
-                    u = self.state.uavs[uid]
-                    if not u.arrived:
+                elif clock.past(timing.step_timeout_s + timing.perception_timeout_s):
+                    waiting.discard(uid)  # not even a scan where it is: stuck
+                elif not u.arrived and clock.past(timing.step_timeout_s):
+                    if not capture:
+                        waiting.discard(uid)
+                    else:
+                        # stuck: take what it perceives where it is, the engine counts the
+                        # collision
                         u.arrived = True
                         u.capture_after_us = int((u.vehicle.time_boot_s or 0.0) * 1e6)
-            await asyncio.sleep(self.state.timing.tick_s)
+            if waiting:
+                await asyncio.sleep(timing.tick_s)
         return {uid: self.state.uavs[uid].observation for uid in targets}
 
     def _at(self, u: Uav, cell: Cell | None) -> bool:
@@ -312,3 +310,35 @@ class JointSteps:
             and u.vehicle.flavour is not None
             and u.vehicle.mode_name == u.vehicle.flavour.offboard_mode
         }
+
+
+#: how many times the vehicle-time limits a joint step may last in wall time at the speedup
+#: asked: a vehicle whose clock no longer advances (its telemetry stopped, its link still
+#: heard) is stuck all the same
+_WALL_BACKSTOP = 5.0
+
+
+class _StepClock:
+    """How long one UAV's part of a joint step has lasted, on the vehicle's own clock.
+
+    A SITL asked to run at a speedup falls behind it on a loaded machine (PX4 SIH asked for
+    5x ran 3.9-5.5x over 2 s windows of one loaded CI-like run): a joint step's limits are simulated seconds, so they are
+    read on the autopilot's clock (the ``time_boot_ms`` of its telemetry), and converted to
+    wall time only where the vehicle gave no clock (none yet, or it went back: a reboot).
+    The limits are given in wall seconds at the nominal speedup (``LoopTiming``)."""
+
+    def __init__(self, u: Uav, speedup: float) -> None:
+        self._vehicle = u.vehicle
+        self._speedup = speedup
+        self._boot0 = u.vehicle.time_boot_s
+        self._wall0 = time.monotonic()
+
+    def past(self, limit_s: float) -> bool:
+        """True once ``limit_s`` (wall seconds at the nominal speedup) has passed."""
+        wall = time.monotonic() - self._wall0
+        if wall > _WALL_BACKSTOP * limit_s:
+            return True
+        now = self._vehicle.time_boot_s
+        if self._boot0 is None or now is None or now < self._boot0:
+            return wall > limit_s
+        return now - self._boot0 > limit_s * self._speedup

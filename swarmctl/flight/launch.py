@@ -189,7 +189,7 @@ def _fleet(
     config = FleetConfig(
         discover_timeout_s=_connect_timeout(options, mission_is_external(mission)),
         vehicle=VehicleConfig(
-            heartbeat_timeout_s=timing.heartbeat_timeout_s,
+            link_timeout_s=timing.link_timeout_s,
             setpoint_rate_hz=timing.setpoint_rate_hz,
             stream_stale_s=timing.stream_stale_s,
             stream_check_s=max(0.05, 0.5 / speedup),

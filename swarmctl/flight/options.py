@@ -67,7 +67,7 @@ class LoopTiming:
         step_timeout_s: longest a joint step may take before a UAV counts as stuck.
         perception_timeout_s: longest wait for the first scan after arrival.
         setpoint_rate_hz: wall rate of the setpoint streams (mission rate x speedup).
-        heartbeat_timeout_s: link-loss threshold (3 s of vehicle time).
+        link_timeout_s: link-loss threshold: nothing heard for 3 s of vehicle time.
         setup_timeout_s: longest any preflight stage (ready, arm, takeoff) may take.
         land_timeout_s: longest a landing may take to touch down, and then to disarm.
         takeoff_timeout_s: longest a takeoff may take to settle at the mission's altitude.
@@ -81,7 +81,7 @@ class LoopTiming:
     step_timeout_s: float
     perception_timeout_s: float
     setpoint_rate_hz: float
-    heartbeat_timeout_s: float
+    link_timeout_s: float
     setup_timeout_s: float
     land_timeout_s: float
     takeoff_timeout_s: float
@@ -104,7 +104,7 @@ class LoopTiming:
             step_timeout_s=max(1.0, 8.0 * step_sim_s / speedup),
             perception_timeout_s=max(0.5, 20.0 / mission.flight.setpoint_rate_hz / speedup),
             setpoint_rate_hz=mission.flight.setpoint_rate_hz * speedup,
-            heartbeat_timeout_s=max(floor, 3.0 / speedup),
+            link_timeout_s=max(floor, 3.0 / speedup),
             setup_timeout_s=setup_timeout_s,
             land_timeout_s=max(2.0, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),
             takeoff_timeout_s=max(floor, (3.0 * descent_sim_s + LAND_MARGIN_S) / speedup),

@@ -72,6 +72,7 @@ class PeerAutopilot(asyncio.DatagramProtocol):
                 mav.signing.timestamp = int((time.time() - 1420070400) * 100_000)
         self.transport: asyncio.DatagramTransport | None = None
         self.silent = False  # stop sending everything (link loss)
+        self.heartbeats_silent = False  # stop only the heartbeats (telemetry goes on)
         self._tasks: list[asyncio.Task[None]] = []
         self._dropped = 0
 
@@ -109,6 +110,8 @@ class PeerAutopilot(asyncio.DatagramProtocol):
             last = now
 
     def _beat(self, _dt: float) -> None:
+        if self.heartbeats_silent:
+            return
         s = self.state
         base = 1 | (128 if s.armed else 0)
         self.send(self.mav.heartbeat_encode(2, self.config.autopilot, base, s.custom_mode, 4))

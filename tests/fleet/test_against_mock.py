@@ -150,7 +150,7 @@ async def test_the_controller_asks_again_after_an_autopilot_reboot():
             discover_timeout_s=5.0,
             vehicle=VehicleConfig(
                 setpoint_rate_hz=20.0 * SPEEDUP,
-                heartbeat_timeout_s=3.0 / SPEEDUP,
+                link_timeout_s=3.0 / SPEEDUP,
                 stream_stale_s=3.0 / SPEEDUP,
                 stream_check_s=0.5 / SPEEDUP,
                 time_scale=SPEEDUP,
