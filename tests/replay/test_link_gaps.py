@@ -1,0 +1,34 @@
+"""``benchmarks/link_gaps.py`` reads the silences and the clock rate a flight record holds."""
+
+from __future__ import annotations
+
+import struct
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from benchmarks.link_gaps import silences
+
+
+def _record(path, frames: list[tuple[float, bytes]]) -> None:
+    """A tlog as the recorder writes it: a big-endian microsecond stamp before each frame."""
+    with path.open("wb") as f:
+        for wall, frame in frames:
+            f.write(struct.pack(">Q", int(wall * 1e6)) + frame)
+
+
+def test_the_longest_heartbeat_gap_the_position_gap_and_the_clock_rate(tmp_path):
+    autopilot = mavlink.MAVLink(None, 7, 1)
+    frames = []
+    for i in range(81):  # 8 wall seconds of positions at 10 Hz, the clock running at 3x
+        wall = 100.0 + i / 10
+        msg = autopilot.local_position_ned_encode(int(i * 300), 0, 0, 0, 0, 0, 0)
+        frames.append((wall, msg.pack(autopilot)))
+        if i in (0, 5, 40):  # heartbeats 0.5 s, then 3.5 s apart
+            hb = autopilot.heartbeat_encode(2, 12, 0, 0, 4)
+            frames.append((wall, hb.pack(autopilot)))
+    _record(tmp_path / "flight.tlog", frames)
+    gaps, rates = silences(tmp_path / "flight.tlog")
+    assert max(gaps[7]["HEARTBEAT"]) == pytest.approx(3.5, abs=1e-3)
+    assert max(gaps[7]["LOCAL_POSITION_NED"]) == pytest.approx(0.1, abs=1e-3)
+    assert rates[7] and all(r == pytest.approx(3.0, rel=1e-3) for r in rates[7])
