@@ -321,10 +321,11 @@ _WALL_BACKSTOP = 5.0
 class _StepClock:
     """How long one UAV's part of a joint step has lasted, on the vehicle's own clock.
 
-    A SITL asked to run at a speedup falls behind it on a loaded machine (PX4 SIH asked for
-    5x ran 3.9-5.5x over 2 s windows of one loaded CI-like run): a joint step's limits are simulated seconds, so they are
-    read on the autopilot's clock (the ``time_boot_ms`` of its telemetry), and converted to
-    wall time only where the vehicle gave no clock (none yet, or it went back: a reboot).
+    A SITL asked to run at a speedup falls behind it on a loaded machine (PX4 SIH asked for 5x
+    ran 3.9-5.6x, docs/fly.md, Link loss): a joint step's limits are simulated seconds, so
+    they are read on the autopilot's clock (the ``time_boot_ms`` of its telemetry), and
+    converted to wall time only where the vehicle gave no clock (none yet, or it went back:
+    a reboot).
     The limits are given in wall seconds at the nominal speedup (``LoopTiming``)."""
 
     def __init__(self, u: Uav, speedup: float) -> None:
