@@ -76,9 +76,16 @@ class Commander:
         timeout_s: float = 0.5,
         retries: int = 3,
         call: str | None = None,
+        effective: Callable[[], bool] | None = None,
     ) -> int:
         """Send ``command_id`` (up to 1 + ``retries`` times, ``timeout_s`` each) and return the
         MAV_RESULT when accepted.
+
+        ``effective``: the command's effect is seen in the telemetry, so a lost ack is not
+        resent but taken as ACCEPTED. Neither autopilot treats a resent command (a higher
+        ``confirmation``) as a duplicate: a second NAV_TAKEOFF while PX4 climbs makes it climb
+        on past the takeoff altitude (seen on PX4 SIH under load: 3.2 m for 1.5 m), and
+        ArduPilot refuses it in the air.
 
         Raises:
             CommandError: refused (any result but ACCEPTED) or no ack after every attempt.
@@ -90,7 +97,9 @@ class Commander:
             queue: asyncio.Queue[int] = asyncio.Queue()
             self._pending[command_id] = queue
             try:
-                result = await self._exchange(command_id, padded, queue, timeout_s, retries)
+                result = await self._exchange(
+                    command_id, padded, queue, timeout_s, retries, effective
+                )
             finally:
                 del self._pending[command_id]
         if result is None or result != MAV_RESULT_ACCEPTED:
@@ -104,8 +113,11 @@ class Commander:
         queue: asyncio.Queue[int],
         timeout_s: float,
         retries: int,
+        effective: Callable[[], bool] | None,
     ) -> int | None:
         for confirmation in range(retries + 1):
+            if confirmation and effective is not None and effective():
+                return MAV_RESULT_ACCEPTED  # it went through, its ack did not
             system, component = self._target()
             self._send(
                 self._mav.command_long_encode(

@@ -555,8 +555,10 @@ class Vehicle:
         timeout_s: float | None = None,
         retries: int | None = None,
         call: str | None = None,
+        effective: Callable[[], bool] | None = None,
     ) -> int:
-        """COMMAND_LONG to the autopilot; returns MAV_RESULT_ACCEPTED.
+        """COMMAND_LONG to the autopilot; returns MAV_RESULT_ACCEPTED (``effective``: see
+        ``Commander.command``).
 
         Raises:
             CommandError: refused, or no ack after 1 + ``retries`` attempts of ``timeout_s``.
@@ -567,6 +569,7 @@ class Vehicle:
             timeout_s=self.config.command_timeout_s if timeout_s is None else timeout_s,
             retries=self.config.command_retries if retries is None else retries,
             call=call,
+            effective=effective,
         )
 
     async def _confirm(self, predicate: Callable[[], bool], call: str, detail: str) -> None:
@@ -609,7 +612,10 @@ class Vehicle:
         if flavour.takeoff_altitude_param is not None:
             await self.set_param(flavour.takeoff_altitude_param, altitude_m)
         await self.command(
-            commands.MAV_CMD_NAV_TAKEOFF, *flavour.takeoff_params(altitude_m), call="takeoff"
+            commands.MAV_CMD_NAV_TAKEOFF,
+            *flavour.takeoff_params(altitude_m),
+            call="takeoff",
+            effective=lambda: self.in_air,
         )
 
     async def set_param(self, name: str, value: float) -> None:

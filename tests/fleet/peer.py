@@ -33,6 +33,8 @@ class PeerConfig:
     ready: bool = True
     ack_delay_s: float = 0.0
     drop_first_acks: int = 0  # ignore this many commands but stream requests (tests retries)
+    #: commands carried out whose COMMAND_ACK is never sent (an ack lost on the way back)
+    unacked_commands: frozenset[int] = frozenset()
     signing_key: bytes | None = None  # sign everything sent; accept only signed packets
     mavlink1: bool = False  # send MAVLink 1 frames (cannot be signed)
 
@@ -211,6 +213,8 @@ class PeerAutopilot(asyncio.DatagramProtocol):
                 s.target = [s.position[0], s.position[1], -msg.param7]
         else:
             result = 3
+        if msg.command in self.config.unacked_commands:
+            return
         ack = self.mav.command_ack_encode(msg.command, result)
         if self.config.ack_delay_s:
             asyncio.get_running_loop().call_later(self.config.ack_delay_s, self.send, ack)

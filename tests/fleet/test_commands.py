@@ -46,6 +46,32 @@ async def test_lost_acks_are_retried_with_increasing_confirmation(link):
     assert [c.confirmation for c in arms] == [0, 1, 2]
 
 
+async def test_a_takeoff_seen_in_the_telemetry_is_not_sent_again_for_its_lost_ack(link):
+    """A second NAV_TAKEOFF while PX4 climbs sends it past the takeoff altitude: once the
+    vehicle is seen in the air, the lost ack counts as accepted."""
+    config = PeerConfig(unacked_commands=frozenset({22}))
+    patient = VehicleConfig(command_timeout_s=2.0, command_retries=2)  # telemetry comes first
+    async with PeerAutopilot(link.local_address, config) as peer:
+        async with Vehicle(link, 1, config=patient) as v:
+            await v.wait_connected(2.0)
+            await v.arm()
+            await v.takeoff(1.5)
+            assert v.in_air
+    assert len([c for c in peer.state.commands if c.command == 22]) == 1
+
+
+async def test_a_takeoff_not_seen_in_the_telemetry_is_sent_again(link):
+    """The peer ignores the first command, the takeoff: it never happened, so it is sent
+    again."""
+    async with PeerAutopilot(link.local_address, PeerConfig(drop_first_acks=1)) as peer:
+        async with Vehicle(link, 1, config=FAST) as v:
+            await v.wait_connected(2.0)
+            peer.state.armed = True  # armed by hand: the takeoff is the first command
+            await v.takeoff(1.5)
+    takeoffs = [c for c in peer.state.commands if c.command == 22]
+    assert [c.confirmation for c in takeoffs] == [0, 1]
+
+
 async def test_no_ack_at_all_raises_after_every_attempt(link):
     async with PeerAutopilot(link.local_address, PeerConfig(drop_first_acks=99)) as peer:
         async with Vehicle(link, 1, config=FAST) as v:
