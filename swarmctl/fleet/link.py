@@ -145,6 +145,10 @@ class Link:
         return int((time.monotonic() - self._started_s) * 1000) & 0xFFFFFFFF
 
     # -- routing ---------------------------------------------------------------------------
+    def unread(self) -> bool:
+        """Something has arrived that the link has not read yet (see ``Transport.unread``)."""
+        return self._transport.unread()
+
     def subscribe(
         self,
         sysid: int,

@@ -51,8 +51,6 @@ _IN_AIR_STATES = {2, 3, 4}  # in air, taking off, landing
 _IN_AIR_FALLBACK_ALTITUDE_M = 0.3
 #: a time_boot_ms this far behind the last one means the autopilot rebooted
 _REBOOT_BACKSTEP_S = 1.0
-#: a link check this much later than its interval ran after a stall of the controller's loop
-_LATE_CHECK_S = 0.25
 
 
 class VehicleTimeoutError(TimeoutError):
@@ -402,23 +400,16 @@ class Vehicle:
             self._call(self.on_link_change, ok)
 
     async def _watch_link(self) -> None:
-        """A link is lost after ``link_timeout_s`` without a message, judged only by a
-        check that ran on time: when the controller's own loop stalls, every socket holds
-        datagrams it has not read yet, and a late check would call every link lost at once.
-        The check after a late one judges, once the readers have had their turn (and so does
-        a late one after a late one: a loop that is always late still loses links)."""
-        interval = self.config.link_check_interval_s
-        previous, waited = time.monotonic(), False
+        """A link is lost after ``link_timeout_s`` with nothing heard, and nothing waiting
+        unread on it: when the controller's own loop stalls (a loaded machine, a flood), the
+        vehicle's datagrams wait in the socket, and a check that ran first would otherwise
+        call every link lost at once."""
         while True:
-            await asyncio.sleep(interval)
-            now = time.monotonic()
-            late = now - previous > interval + _LATE_CHECK_S
-            previous = now
-            waited = late and not waited
+            await asyncio.sleep(self.config.link_check_interval_s)
             last = self.last_heard_s
-            if waited or not self.link_ok or last is None:
+            if not self.link_ok or last is None:
                 continue
-            if now - last > self.config.link_timeout_s:
+            if time.monotonic() - last > self.config.link_timeout_s and not self.link.unread():
                 self._set_link(False)
 
     async def _keep_streams(self) -> None:

@@ -9,8 +9,11 @@ the fleet's); without one a transport makes its own. ``close()`` cancels and awa
 
 from __future__ import annotations
 
+import array
 import asyncio
+import fcntl
 import itertools
+import termios
 from collections.abc import Callable, Hashable
 from typing import Any
 
@@ -62,6 +65,12 @@ class Transport:
     @property
     def local_address(self) -> tuple[str, int] | None:
         return None
+
+    def unread(self) -> bool:
+        """Data has arrived that the readers have not taken yet (a stalled loop). Only a
+        datagram socket is read one packet per wake-up; a stream reader takes everything
+        waiting at once, so for streams this is False."""
+        return False
 
     async def close(self) -> None:
         raise NotImplementedError
@@ -134,6 +143,14 @@ class UdpTransport(Transport):
         if self._transport is None:
             return None
         return self._transport.get_extra_info("sockname")[:2]
+
+    def unread(self) -> bool:
+        """A datagram waits in the socket (FIONREAD: the size of the next one)."""
+        if self._transport is None or self._transport.is_closing():
+            return False
+        size = array.array("i", [0])
+        fcntl.ioctl(self._transport.get_extra_info("socket").fileno(), termios.FIONREAD, size)
+        return size[0] > 0
 
     async def close(self) -> None:
         """Close and wait until the socket is released (the port can be bound again)."""

@@ -66,7 +66,7 @@ async def test_a_stall_of_the_controller_loop_loses_no_link(link):
     """The controller's own loop blocked for twice the link timeout while the autopilot
     kept sending (from a thread, on the autopilot's socket): its datagrams wait in the
     socket, the first read after the stall is a message nobody decodes, and the link check
-    that ran late must not call the link lost before the readers have had their turn."""
+    must not call the link lost while they wait unread."""
     changes = []
     cfg = VehicleConfig(link_timeout_s=0.3, link_check_interval_s=0.02)
     async with PeerAutopilot(link.local_address, PeerConfig(heartbeat_hz=20)) as peer:
