@@ -400,16 +400,19 @@ class Vehicle:
             self._call(self.on_link_change, ok)
 
     async def _watch_link(self) -> None:
-        """A link is lost after ``link_timeout_s`` with nothing heard, and nothing waiting
+        """A link is lost after ``link_timeout_s`` with nothing heard and nothing waiting
         unread on it: when the controller's own loop stalls (a loaded machine, a flood), the
         vehicle's datagrams wait in the socket, and a check that ran first would otherwise
-        call every link lost at once."""
+        call every link lost at once. A socket is never empty for long on a busy shared
+        network, so the wait for the unread is bounded: twice the timeout loses the link."""
+        timeout = self.config.link_timeout_s
         while True:
             await asyncio.sleep(self.config.link_check_interval_s)
             last = self.last_heard_s
             if not self.link_ok or last is None:
                 continue
-            if time.monotonic() - last > self.config.link_timeout_s and not self.link.unread():
+            silent = time.monotonic() - last
+            if silent > 2 * timeout or (silent > timeout and not self.link.unread()):
                 self._set_link(False)
 
     async def _keep_streams(self) -> None:

@@ -63,12 +63,12 @@ async def test_telemetry_without_heartbeats_keeps_the_link(link):
 
 
 async def test_a_stall_of_the_controller_loop_loses_no_link(link):
-    """The controller's own loop blocked for twice the link timeout while the autopilot
+    """The controller's own loop blocked for 1.5 link timeouts while the autopilot
     kept sending (from a thread, on the autopilot's socket): its datagrams wait in the
     socket, the first read after the stall is a message nobody decodes, and the link check
     must not call the link lost while they wait unread."""
     changes = []
-    cfg = VehicleConfig(link_timeout_s=0.3, link_check_interval_s=0.02)
+    cfg = VehicleConfig(link_timeout_s=1.0, link_check_interval_s=0.02)
     async with PeerAutopilot(link.local_address, PeerConfig(heartbeat_hz=20)) as peer:
         async with Vehicle(link, 1, config=cfg) as v:
             v.on_link_change = changes.append
@@ -92,7 +92,7 @@ async def test_a_stall_of_the_controller_loop_loses_no_link(link):
             sender = threading.Thread(target=keep_sending)
             sender.start()
             try:
-                time.sleep(0.6)  # the stall: nothing in this loop runs
+                time.sleep(1.5)  # the stall: nothing in this loop runs (bound: 2 timeouts)
                 await asyncio.sleep(0.3)
             finally:
                 stop.set()
