@@ -17,6 +17,7 @@ from pymavlink import mavutil
 
 from sitl_mock.ports import free_udp_port_block, free_udp_ports
 from swarmctl.cli import main
+from tests.fly.serving import wait_serving
 
 QUICK_FLEET = "  - {{id: uav1, start: [1, 1], {a}}}\n  - {{id: uav2, start: [10, 1], {b}}}\n"
 
@@ -24,8 +25,9 @@ QUICK_FLEET = "  - {{id: uav1, start: [1, 1], {a}}}\n  - {{id: uav2, start: [10,
 def _mock(mission, *args):
     return subprocess.Popen(
         [sys.executable, "-m", "sitl_mock", "--mission", str(mission), "--speedup", "10", *args],
-        stdout=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        text=True,
     )
 
 
@@ -137,6 +139,7 @@ def test_a_fleet_larger_than_the_vehicles_found_is_refused(quickstart_copy, tmp_
     mission = quickstart_copy(extra=f"network: 'udpin:127.0.0.1:{port}'\n")
     proc = _mock(single, "--network", f"udp:127.0.0.1:{port}")
     try:
+        wait_serving(proc, 1)
         code = main(
             ["fly", str(mission), "--logs", str(tmp_path / "l"), "--connect-timeout-s", "3"]
         )

@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import threading
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -14,25 +13,11 @@ import pytest
 from sitl_mock.ports import free_udp_port_block
 from swarmctl.cli import main
 from swarmctl.records import read_tlog
+from tests.fly.serving import wait_serving
 
 MAGIC_V2 = 0xFD
 SIGNED = 0x01  # MAVLink 2 incompat flag: the packet carries a signature
 GCS_SYSID = 255
-
-
-def _wait_serving(proc: subprocess.Popen, count: int, timeout_s: float = 60.0) -> None:
-    """Until the mock has printed one ``sysid`` line per vehicle (its sockets are up): on a
-    loaded machine its start-up alone can outlast the controller's short connect wait."""
-    lines: list[str] = []
-
-    def read() -> None:
-        while len(lines) < count and (line := proc.stdout.readline()):
-            lines.append(line)
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    reader.join(timeout_s)
-    assert len(lines) == count and all(ln.startswith("sysid") for ln in lines), lines
 
 
 def _signed_mission(quickstart_copy, tmp_path, fleet=None, name="signed"):
@@ -88,7 +73,7 @@ def test_fly_refuses_vehicles_signing_with_another_key(quickstart_copy, tmp_path
         text=True,
     )
     try:
-        _wait_serving(mock, 2)
+        wait_serving(mock, 2)
         code = main(
             [
                 "fly",
