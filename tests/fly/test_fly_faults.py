@@ -32,7 +32,8 @@ def _types(events, uav):
 
 @pytest.mark.slow
 def test_link_cut_marks_the_uav_lost_then_it_rejoins(tmp_path):
-    code, report, events = _drill(tmp_path, "{kind: link_cut, vehicle: 2, from_s: 20, to_s: 35}")
+    # mock time: the search starts about 16 s in (later on a loaded machine), ends after 140 s
+    code, report, events = _drill(tmp_path, "{kind: link_cut, vehicle: 2, from_s: 50, to_s: 65}")
     assert code == 0
     kinds = _types(events, "uav2")
     assert kinds.index("link_lost") < kinds.index("link_regained")
@@ -84,8 +85,8 @@ def test_every_link_lost_at_once_is_waited_for_not_the_end_of_the_mission(tmp_pa
     """All links drop together for 8 simulated seconds (what a stall of the controller's own
     loop looks like): the mission waits for them instead of ending as fleet_lost."""
     both = (
-        "{kind: link_cut, vehicle: 1, from_s: 30, to_s: 38}\n"
-        "  - {kind: link_cut, vehicle: 2, from_s: 30, to_s: 38}"
+        "{kind: link_cut, vehicle: 1, from_s: 50, to_s: 58}\n"
+        "  - {kind: link_cut, vehicle: 2, from_s: 50, to_s: 58}"
     )
     code, report, events = _drill(tmp_path, both)
     assert code == 0
