@@ -116,7 +116,20 @@ class StepOutcome:
 _MASK_CELLS = tuple(
     ((dr, dc), (dr, 0 if dr and dc else dc), (0 if dr and dc else dr, dc)) for dr, dc in ACTIONS
 )
-_ACTION_OF = {delta: k for k, delta in enumerate(ACTIONS)}
+#: base-3 weight of each action's cell in the code of a 3x3 belief neighbourhood
+_POW3 = 3 ** np.arange(N_ACTIONS, dtype=np.int64)
+
+
+def _admissible_by_code() -> np.ndarray:
+    """``(3**9, 9)`` bool: for every 3x3 belief neighbourhood (its code: digit k is the state
+    of action k's cell) the actions the belief admits. A table, because one lookup per agent
+    is cheaper than checking 27 cells per step."""
+    digits = np.arange(3**N_ACTIONS)[:, None] // _POW3 % 3
+    cells = [[ACTIONS.index(c) for c in cells] for cells in _MASK_CELLS]  # (9, 3)
+    return (digits == FREE)[:, cells].all(axis=2)
+
+
+_ADMISSIBLE = _admissible_by_code()
 
 
 class RescueSim:
@@ -147,17 +160,23 @@ class RescueSim:
         rows, cols = self.config.shape
         r = self.patch_radius
         self._padded = np.full((rows + 2 * r, cols + 2 * r), BLOCKED, dtype=np.uint8)
-        width = cols + 2 * r
+        self._width = cols + 2 * r
         self._flat_padded = self._padded.reshape(-1)
         span = np.arange(-r, r + 1)
-        self._patch_offsets = span[:, None] * width + span[None, :]
-        self._mask_offsets = np.array(
-            [[dr * width + dc for dr, dc in cells] for cells in _MASK_CELLS], dtype=np.intp
-        ).T  # (3, 9)
+        self._patch_offsets = span[:, None] * self._width + span[None, :]
+        side = 2 * r + 1
+        #: the cell of every action inside the patch
+        self._actions_in_patch = np.array(
+            [(r + dr) * side + r + dc for dr, dc in ACTIONS], dtype=np.intp
+        )
+        #: flat offset in the padded map -> action leading there (positions are distinct)
+        self._action_of_offset = {dr * self._width + dc: k for k, (dr, dc) in enumerate(ACTIONS)}
         self._index = {a: i for i, a in enumerate(self.agents_all)}
+        self._has_hazards = bool(self.mission.world.hazards.hazards)
         self._positions = np.zeros((len(self.agents_all), 2), dtype=np.int64)
         self._flat = np.zeros(len(self.agents_all), dtype=np.intp)  # cell in the padded map
         self._live = np.zeros(len(self.agents_all), dtype=bool)
+        self._live_flat: list[tuple[int, int]] = []  # (agent index, padded cell) of the live
         self._all_live = False
         self._padded_version = -1
 
@@ -199,7 +218,8 @@ class RescueSim:
         t_s = engine.step * self.mission.step_duration_s
         moves = engine.decide()
         engine.advance(execute_moves(engine, world, sensor, moves, t_s))
-        if not engine.done:
+        # without hazards no cell a UAV can reach is ever blocked: the check would find nothing
+        if self._has_hazards and not engine.done:
             fail_in_hazards(engine, world, engine.step * self.mission.step_duration_s)
         rewards = {a: self.planner.rewards.get(a, 0.0) for a in before}
         left = {a: engine.failed[a] for a in before if a in engine.failed}
@@ -216,13 +236,20 @@ class RescueSim:
         """Fresh position, live and flat-cell arrays (so arrays handed out before stay as they
         were) and the padded belief when it changed."""
         engine = self._require()
-        positions, live = engine.positions, set(engine.live)
-        r, width = self.patch_radius, self._padded.shape[1]
+        positions, live = engine.positions, engine.live
+        r, width = self.patch_radius, self._width
         cells = [positions[a] for a in self.agents_all]
+        flat = [(c[0] + r) * width + c[1] + r for c in cells]
         self._positions = np.array(cells, dtype=np.int64)
-        self._flat = np.array([(c[0] + r) * width + c[1] + r for c in cells], dtype=np.intp)
-        self._live = np.array([a in live for a in self.agents_all], dtype=bool)
+        self._flat = np.array(flat, dtype=np.intp)
         self._all_live = len(live) == len(self.agents_all)
+        if self._all_live:
+            self._live = np.ones(len(self.agents_all), dtype=bool)
+            self._live_flat = list(enumerate(flat))
+        else:
+            in_ = [a in live for a in self.agents_all]
+            self._live = np.array(in_, dtype=bool)
+            self._live_flat = [(i, f) for i, f in enumerate(flat) if in_[i]]
         if engine.belief.version != self._padded_version:
             rows, cols = self.config.shape
             self._padded[r : r + rows, r : r + cols] = engine.belief.state
@@ -246,24 +273,23 @@ class RescueSim:
     def found_victims(self) -> int:
         return len(self._require().found_victims)
 
-    def action_masks(self) -> np.ndarray:
+    def action_masks(self, patches: np.ndarray | None = None) -> np.ndarray:
         """``(agents, 9)`` int8: 1 where the action is admissible on the belief (known free, no
         cut corner) and its cell is not held by another live agent: the learner's admissible
-        set. Stay is always 1; agents no longer live get only stay."""
-        free = self._flat_padded[self._flat[:, None, None] + self._mask_offsets] == FREE
-        mask = free.all(axis=1)  # stay: the own cell, always known free
-        engine = self._require()
-        live = engine.live
-        if len(live) > 1:
-            index, positions = self._index, engine.positions
-            for a in live:
-                ra, ca = positions[a]
-                for b in live:
-                    if b != a:
-                        rb, cb = positions[b]
-                        k = _ACTION_OF.get((rb - ra, cb - ca))
-                        if k is not None:
-                            mask[index[a], k] = False
+        set. Stay is always 1; agents no longer live get only stay. ``patches`` (this step's
+        :meth:`patches`) spares gathering the belief again: the mask's cells lie inside them."""
+        if patches is None:
+            patches = self.patches()
+        n = len(self.agents_all)
+        mask = _ADMISSIBLE[patches.reshape(n, -1)[:, self._actions_in_patch] @ _POW3]
+        live_flat = self._live_flat
+        if len(live_flat) > 1:
+            action_of = self._action_of_offset
+            for i, fa in live_flat:
+                for _, fb in live_flat:
+                    k = action_of.get(fb - fa)
+                    if k:  # 0 is the agent itself
+                        mask[i, k] = False
         if not self._all_live:
             gone = ~self._live
             mask[gone] = False

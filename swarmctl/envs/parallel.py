@@ -69,6 +69,7 @@ class TunnelRescueParallelEnv(ParallelEnv):
         self._others_index = np.array(
             [[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp
         ).reshape(n, n - 1)
+        self._present = np.ones((n, n - 1, 1), dtype=np.int64)
         # the API wants the same space object per agent, for seeding
         self._observation_spaces = {a: self._observation_space() for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(9) for a in self.possible_agents}
@@ -135,12 +136,12 @@ class TunnelRescueParallelEnv(ParallelEnv):
     def _observe(self, agents: list[str]) -> tuple[dict, dict]:
         sim = self.sim
         patches = sim.patches()
-        masks = sim.action_masks()
+        masks = sim.action_masks(patches)
         pos = sim.positions()
-        live = sim._live[self._others_index]  # (n, n-1): is each other UAV still in
-        others = np.empty(self._others_index.shape + (3,), dtype=np.int64)
-        others[..., 0] = live
-        others[..., 1:] = (pos[self._others_index] - pos[:, None, :]) * live[..., None]
+        # (n, n-1, 3): is each other UAV still in, and where relative to this one
+        others = np.concatenate((self._present, pos[self._others_index] - pos[:, None, :]), 2)
+        if not sim._all_live:
+            others *= sim._live[self._others_index][..., None]
         victims = np.empty((len(pos), 2), dtype=np.int64)  # a row per agent, none shared
         victims[:] = (sim.found_victims(), sim.n_victims)
         obs: dict[str, dict[str, np.ndarray]] = {}
