@@ -165,17 +165,19 @@ class RescueSim:
         span = np.arange(-r, r + 1)
         self._patch_offsets = span[:, None] * self._width + span[None, :]
         side = 2 * r + 1
-        #: the cell of every action inside the patch
-        self._actions_in_patch = np.array(
-            [(r + dr) * side + r + dc for dr, dc in ACTIONS], dtype=np.intp
-        )
+        #: the code of an agent's 3x3 neighbourhood (see _admissible_by_code) is this weighted
+        #: sum of its flattened patch
+        self._code_weights = np.zeros(side * side, dtype=np.int64)
+        self._code_weights[[(r + dr) * side + r + dc for dr, dc in ACTIONS]] = _POW3
         #: flat offset in the padded map -> action leading there (positions are distinct)
         self._action_of_offset = {dr * self._width + dc: k for k, (dr, dc) in enumerate(ACTIONS)}
         self._index = {a: i for i, a in enumerate(self.agents_all)}
         self._has_hazards = bool(self.mission.world.hazards.hazards)
-        self._positions = np.zeros((len(self.agents_all), 2), dtype=np.int64)
+        self._cells: list[Cell] = []  # every agent's cell, fleet order
+        self._positions: np.ndarray | None = None
         self._flat = np.zeros(len(self.agents_all), dtype=np.intp)  # cell in the padded map
         self._live = np.zeros(len(self.agents_all), dtype=bool)
+        self._all_true = np.ones(len(self.agents_all), dtype=bool)
         self._live_flat: list[tuple[int, int]] = []  # (agent index, padded cell) of the live
         self._all_live = False
         self._padded_version = -1
@@ -238,13 +240,13 @@ class RescueSim:
         engine = self._require()
         positions, live = engine.positions, engine.live
         r, width = self.patch_radius, self._width
-        cells = [positions[a] for a in self.agents_all]
+        self._cells = cells = [positions[a] for a in self.agents_all]
         flat = [(c[0] + r) * width + c[1] + r for c in cells]
-        self._positions = np.array(cells, dtype=np.int64)
+        self._positions = None
         self._flat = np.array(flat, dtype=np.intp)
         self._all_live = len(live) == len(self.agents_all)
         if self._all_live:
-            self._live = np.ones(len(self.agents_all), dtype=bool)
+            self._live = self._all_true.copy()
             self._live_flat = list(enumerate(flat))
         else:
             in_ = [a in live for a in self.agents_all]
@@ -259,12 +261,18 @@ class RescueSim:
     def patches(self) -> np.ndarray:
         """``(agents, 2r+1, 2r+1)`` belief around every agent (row 0 = south), outside the map
         ``BLOCKED``: 0 unknown, 1 free, 2 blocked (``planning.frontier``)."""
-        return self._flat_padded[self._flat[:, None, None] + self._patch_offsets]
+        return self._flat_padded.take(self._flat[:, None, None] + self._patch_offsets)
 
     def positions(self) -> np.ndarray:
         """``(agents, 2)`` cells of every possible agent (its last cell once it left); a new
         array after every step."""
+        if self._positions is None:
+            self._positions = np.array(self._cells, dtype=np.int64)
         return self._positions
+
+    def cells(self) -> list[Cell]:
+        """Every possible agent's cell in fleet order (as :meth:`positions`, as tuples)."""
+        return self._cells
 
     def live_mask(self) -> np.ndarray:
         """``(agents,)`` still in the mission; a new array after every step."""
@@ -281,7 +289,7 @@ class RescueSim:
         if patches is None:
             patches = self.patches()
         n = len(self.agents_all)
-        mask = _ADMISSIBLE[patches.reshape(n, -1)[:, self._actions_in_patch] @ _POW3]
+        mask = _ADMISSIBLE[patches.reshape(n, -1).dot(self._code_weights)]
         live_flat = self._live_flat
         if len(live_flat) > 1:
             action_of = self._action_of_offset

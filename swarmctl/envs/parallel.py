@@ -69,7 +69,26 @@ class TunnelRescueParallelEnv(ParallelEnv):
         self._others_index = np.array(
             [[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp
         ).reshape(n, n - 1)
-        self._present = np.ones((n, n - 1, 1), dtype=np.int64)
+        # cell, victims and others of every agent are linear in (cells, found, victims, 1):
+        # one matrix product gives them all. "others" of agent i for UAV j: (present,
+        # row_j - row_i, col_j - col_i).
+        cells = np.zeros((n, 2, 2 * n + 3), dtype=np.int64)
+        victims = np.zeros((n, 2, 2 * n + 3), dtype=np.int64)
+        others = np.zeros((n, n - 1, 3, 2 * n + 3), dtype=np.int64)
+        for i in range(n):
+            for axis in (0, 1):
+                cells[i, axis, 2 * i + axis] = 1
+            victims[i, 0, 2 * n] = victims[i, 1, 2 * n + 1] = 1
+            for k, j in enumerate(self._others_index[i]):
+                others[i, k, 0, 2 * n + 2] = 1
+                for axis in (0, 1):
+                    others[i, k, 1 + axis, 2 * j + axis] += 1
+                    others[i, k, 1 + axis, 2 * i + axis] -= 1
+        self._int_matrix = np.concatenate(
+            [m.reshape(-1, 2 * n + 3) for m in (cells, victims, others)]
+        )
+        self._int_splits = (2 * n, 4 * n)
+
         # the API wants the same space object per agent, for seeding
         self._observation_spaces = {a: self._observation_space() for a in self.possible_agents}
         self._action_spaces = {a: spaces.Discrete(9) for a in self.possible_agents}
@@ -137,13 +156,17 @@ class TunnelRescueParallelEnv(ParallelEnv):
         sim = self.sim
         patches = sim.patches()
         masks = sim.action_masks(patches)
-        pos = sim.positions()
+        n = len(sim.agents_all)
+        given = [x for cell in sim.cells() for x in cell]
+        given += (sim.found_victims(), sim.n_victims, 1)
+        ints = self._int_matrix @ np.array(given, dtype=np.int64)
+        a, b = self._int_splits
+        pos = ints[:a].reshape(n, 2)
+        victims = ints[a:b].reshape(n, 2)  # a row per agent, none shared
         # (n, n-1, 3): is each other UAV still in, and where relative to this one
-        others = np.concatenate((self._present, pos[self._others_index] - pos[:, None, :]), 2)
+        others = ints[b:].reshape(n, n - 1, 3)
         if not sim._all_live:
             others *= sim._live[self._others_index][..., None]
-        victims = np.empty((len(pos), 2), dtype=np.int64)  # a row per agent, none shared
-        victims[:] = (sim.found_victims(), sim.n_victims)
         obs: dict[str, dict[str, np.ndarray]] = {}
         infos: dict[str, dict[str, Any]] = {}
         index = sim._index

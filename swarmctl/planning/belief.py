@@ -19,6 +19,8 @@ from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells
 
 __all__ = ["BLOCKED", "FREE", "UNKNOWN", "BeliefMap"]
 
+_APPLIED_LIMIT = 1 << 12
+
 
 @lru_cache(maxsize=1 << 16)
 def _scan_cells(
@@ -53,13 +55,34 @@ class BeliefMap:
         self.paths = PathFinder(self.graph, self.cells, FREE)
         self.free_count = 0
         self.version = 0
+        #: id(observation) -> (observation, free, blocked, version after its last integration
+        #: or -1 where free and blocked overlap). Drivers hand the same cached Observation
+        #: object again and again (bench's World): hashing its 72-ray scan for the shared cache
+        #: costs more than the rest of an integration, and integrating it again while nothing
+        #: changed since (same version) changes nothing. The entry holds the object, so its id
+        #: cannot be reused while the entry lives.
+        self._applied: dict[int, tuple[Observation, tuple[int, ...], tuple[int, ...], int]] = {}
+        #: cell -> version at its last :meth:`blacklist_unobservable` (same version: same
+        #: frontier, and the blacklist only grows, so a repeat adds nothing)
+        self._blacklisted_at: dict[Cell, int] = {}
         #: frontier cells found unobservable (reached their approach cell, still unknown) or
         #: whose route hit an unseen wall: the shared unreachable-frontier blacklist.
         self.blacklist: set[int] = set()
 
     def integrate(self, observation: Observation) -> list[int]:
         """Apply one scan; returns the flat cells whose state changed."""
-        free, blocked = _scan_cells(observation.cell, observation.scan, self.sensor, self.shape)
+        known = self._applied.get(id(observation))
+        if known is not None and known[0] is observation:
+            _, free, blocked, settled = known
+            if settled == self.version:
+                return []
+            flips = settled < 0
+        else:
+            free, blocked = _scan_cells(observation.cell, observation.scan, self.sensor, self.shape)
+            # a cell both free and blocked flips at every integration: never a no-op
+            flips = not set(free).isdisjoint(blocked)
+            if len(self._applied) >= _APPLIED_LIMIT:  # fly: a new object per scan
+                self._applied.clear()
         cells = self.cells
         changed: list[int] = []
         for i in free:
@@ -78,12 +101,16 @@ class BeliefMap:
             self.version += 1
             self.frontier.update(changed)
             self.paths.changed(changed)
+        self._applied[id(observation)] = (observation, free, blocked, -1 if flips else self.version)
         return changed
 
     def blacklist_unobservable(self, cell: Cell) -> None:
         """After integrating the scan taken at ``cell``: any frontier bordering ``cell`` is still
         unknown although a UAV stands next to it (smoke, too short a range), so it is
         blacklisted rather than chased forever."""
+        if self._blacklisted_at.get(cell) == self.version:
+            return
+        self._blacklisted_at[cell] = self.version
         front = self.frontier.cells
         for f in self.graph.faces[self.graph.index(cell)]:
             if f in front:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -76,9 +77,9 @@ class StepReport:
     failed: tuple[str, ...]
 
 
-@dataclass(frozen=True)
-class _Move:
-    """One agent's move of a joint step: where it was, meant to go, and ended up."""
+class _Move(NamedTuple):
+    """One agent's move of a joint step: where it was, meant to go, and ended up (a tuple:
+    made four times per joint step, and a frozen dataclass costs twice as much to build)."""
 
     before: Cell
     intended: Cell

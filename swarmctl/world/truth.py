@@ -46,6 +46,7 @@ class World:
             if not in_bounds(self.shape, v):
                 raise ValueError(f"victim {v} is outside the {self.shape[0]}x{self.shape[1]} map")
         self.hazards = HazardSchedule(walls, hazards)
+        self._static = not self.hazards.hazards
         self.cell_size_m = float(cell_size_m)
         self._victim_cells = frozenset(self.victims)
         self._blocked_by_version: dict[int, np.ndarray] = {}
@@ -94,8 +95,11 @@ class World:
 
         Cached per (cell, map version, sensor, range scale); equal calls return the same object.
         """
-        version = self.hazards.version_at(t_s)
-        scale = self.hazards.range_scale_at(cell, t_s)
+        if self._static:  # the hazard queries below would answer (0, 1.0) every time
+            version, scale = 0, 1.0
+        else:
+            version = self.hazards.version_at(t_s)
+            scale = self.hazards.range_scale_at(cell, t_s)
         key = (cell, version, sensor, scale)
         obs = self._observations.get(key)
         if obs is None:
