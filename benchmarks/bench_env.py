@@ -7,12 +7,16 @@ A random agent (uniform over the 9 actions, numpy generator seeded 0) steps the 
 resetting it whenever the mission ends; each repeat times ``--steps`` joint steps. Side by side
 in the same run, the same actions drive ``RescueSim.step`` alone (the bench's engine and truth,
 no observations), so the cost of the observations and the PettingZoo dictionaries is the ratio
-of the two. Prints medians over the repeats. Target: >= 20,000 joint steps/s.
+of the two. Prints medians over the repeats, per wall-clock second and per second of this
+process's CPU time (on a machine shared with other jobs the wall figure also counts the time
+the process waited for a core; the CPU figure is what one core does). Target: >= 20,000
+joint steps/s (wall clock).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -27,14 +31,17 @@ UAVS = 4
 SIZE = 64
 
 
-def _time_env(env: TunnelRescueParallelEnv, steps: int, seed: int, observe: bool) -> float:
-    """Joint steps per second over ``steps`` steps (resets, which are rare, included)."""
+def _time_env(
+    env: TunnelRescueParallelEnv, steps: int, seed: int, observe: bool
+) -> tuple[float, float]:
+    """Joint steps per wall-clock second and per CPU second over ``steps`` steps (resets,
+    which are rare, included)."""
     rng = np.random.default_rng(seed)
     actions = rng.integers(9, size=(steps, UAVS))
     env.reset(seed=seed)
     agents = env.possible_agents
     sim = env.sim
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k in range(steps):
         if not env.agents:
             env.reset()
@@ -45,7 +52,7 @@ def _time_env(env: TunnelRescueParallelEnv, steps: int, seed: int, observe: bool
         else:
             sim.step(chosen)
             env.agents = list(sim.live)
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,21 +72,23 @@ def main(argv: list[str] | None = None) -> int:
     for r in range(args.repeats):
         full.append(_time_env(env, args.steps, r, True))
         bare.append(_time_env(env, args.steps, r, False))
-    env_rate, sim_rate = statistics.median(full), statistics.median(bare)
+    env_rate, env_cpu = (statistics.median(x) for x in zip(*full, strict=True))
+    sim_rate, sim_cpu = (statistics.median(x) for x in zip(*bare, strict=True))
     free = int((~mission.world.blocked).sum())
     print(
         f"{args.kind} {SIZE}x{SIZE} ({free} free cells), {UAVS} UAVs, random actions, "
-        f"{args.repeats} x {args.steps} joint steps"
+        f"{args.repeats} x {args.steps} joint steps, load average {os.getloadavg()[0]:.1f}"
     )
-    print(f"env.step (observations, masks, rewards): median {env_rate:,.0f} joint steps/s")
-    print(f"RescueSim.step (engine + truth only):    median {sim_rate:,.0f} joint steps/s")
+    print("joint steps/s, median:                  wall clock   CPU time")
+    print(f"env.step (observations, masks, rewards): {env_rate:10,.0f} {env_cpu:10,.0f}")
+    print(f"RescueSim.step (engine + truth only):    {sim_rate:10,.0f} {sim_cpu:10,.0f}")
     print(f"observation share of a step: {1 - env_rate / sim_rate:.0%}")
     verdict = (
         "met"
         if env_rate >= TARGET
-        else f"NOT met: {env_rate / TARGET:.0%} of it, {TARGET / env_rate:.1f}x short"
+        else f"NOT met: {env_rate / TARGET:.0%} of it, {TARGET / env_rate:.2f}x short"
     )
-    print(f"target >= {TARGET:,} joint steps/s: {verdict}")
+    print(f"target >= {TARGET:,} joint steps/s (wall clock): {verdict}")
     return 0
 
 

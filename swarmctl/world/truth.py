@@ -50,7 +50,16 @@ class World:
         self.cell_size_m = float(cell_size_m)
         self._victim_cells = frozenset(self.victims)
         self._blocked_by_version: dict[int, np.ndarray] = {}
-        self._observations: dict[tuple[Cell, int, SensorModel, float], Observation] = {}
+        #: (map version, sensor, range scale) -> cell -> observation
+        self._observations: dict[tuple[int, SensorModel, float], dict[Cell, Observation]] = {}
+        #: the last table of _observations used with its key: consecutive calls mostly share
+        #: one (always, on a map without hazards), which spares hashing the sensor model
+        self._last_table: tuple[int, SensorModel | None, float, dict[Cell, Observation]] = (
+            -1,
+            None,
+            0.0,
+            {},
+        )
         self._scans: dict[tuple[Cell, int, SensorModel, float], tuple[Scan, frozenset[Cell]]] = {}
 
     def __getstate__(self) -> dict[str, object]:
@@ -58,6 +67,7 @@ class World:
         state = self.__dict__.copy()
         state["_blocked_by_version"] = {}
         state["_observations"] = {}
+        state["_last_table"] = (-1, None, 0.0, {})
         state["_scans"] = {}
         return state
 
@@ -100,13 +110,16 @@ class World:
         else:
             version = self.hazards.version_at(t_s)
             scale = self.hazards.range_scale_at(cell, t_s)
-        key = (cell, version, sensor, scale)
-        obs = self._observations.get(key)
+        last_version, last_sensor, last_scale, table = self._last_table
+        if sensor is not last_sensor or version != last_version or scale != last_scale:
+            table = self._observations.setdefault((version, sensor, scale), {})
+            self._last_table = (version, sensor, scale, table)
+        obs = table.get(cell)
         if obs is None:
-            s, seen = self._scan(key, self._blocked_version(version))
+            s, seen = self._scan((cell, version, sensor, scale), self._blocked_version(version))
             victims = tuple(v for v in self.victims if v in seen)
             obs = Observation(cell=(int(cell[0]), int(cell[1])), scan=s, victims=victims)
-            self._observations[key] = obs
+            table[cell] = obs
         return obs
 
     def _scan(

@@ -1,0 +1,77 @@
+"""BeliefMap.integrate remembers the scans it applied (by object) and skips re-applying one
+while nothing changed since: the belief must come out exactly as without that memory."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from swarmctl.planning.belief import BLOCKED, FREE, BeliefMap
+from swarmctl.wire.sensor import Observation, Scan
+from swarmctl.world import Collapse, World, generate
+
+from .conftest import SENSOR
+
+
+def _state(belief: BeliefMap) -> tuple:
+    return (
+        bytes(belief.cells),
+        belief.version,
+        belief.free_count,
+        frozenset(belief.frontier.cells),
+        frozenset(belief.blacklist),
+    )
+
+
+def test_reused_observations_give_the_belief_of_fresh_equal_ones_also_when_cells_collapse():
+    blocked = generate("maze", 4, rows=24, cols=24)
+    free = np.argwhere(~blocked)
+    rng = np.random.default_rng(7)
+    fallen = tuple((int(r), int(c)) for r, c in free[rng.choice(len(free), 30, replace=False)])
+    world = World(blocked, [], [Collapse(fallen, at_s=50.0)])
+    cells = [(int(r), int(c)) for r, c in free[rng.choice(len(free), 40, replace=False)]]
+    cached, fresh = BeliefMap(world.shape, SENSOR), BeliefMap(world.shape, SENSOR)
+    repeats = 0
+    for k in range(600):  # cells seen again and again, before and after the collapse
+        cell = cells[int(rng.integers(len(cells)))]
+        obs = world.observe(cell, 0.0 if k < 300 else 60.0, SENSOR)  # the same cached object
+        copy = dataclasses.replace(obs)  # equal, never the same object
+        assert copy is not obs
+        changed = cached.integrate(obs)
+        assert changed == fresh.integrate(copy)
+        repeats += not changed
+        cached.blacklist_unobservable(cell)
+        fresh.blacklist_unobservable(cell)
+        assert _state(cached) == _state(fresh)
+    assert repeats > 300  # the skipped path was taken
+
+
+def test_an_observation_applied_again_after_a_newer_one_wins_again():
+    world = World(np.zeros((5, 5), dtype=bool), [])
+    seen = world.observe((2, 2), 0.0, SENSOR)
+    belief = BeliefMap(world.shape, SENSOR)
+    assert belief.integrate(seen)
+    assert belief.integrate(seen) == []  # nothing new: nothing changes
+    version = belief.version
+    walled = np.zeros((5, 5), dtype=bool)
+    walled[2, 2] = True
+    wall = World(walled, []).observe((2, 1), 0.0, SENSOR)
+    belief.integrate(wall)  # a later scan shows (2, 2) as a wall
+    assert belief.version == version + 1
+    assert belief.cells[2 * 5 + 2] == BLOCKED
+    assert belief.integrate(seen)  # the older scan again: its cells are back
+    assert belief.cells[2 * 5 + 2] == FREE
+
+
+def test_a_scan_showing_a_cell_both_free_and_blocked_is_applied_every_time():
+    # one ray reports a wall in the cell the other rays pass freely (a real lidar can)
+    distances = [SENSOR.max_distance_cm() + 1] * SENSOR.sectors
+    distances[0] = 150
+    odd = Observation(cell=(2, 2), scan=Scan(tuple(distances), SENSOR.max_distance_cm()))
+    belief = BeliefMap((5, 5), SENSOR)
+    first = belief.integrate(odd)
+    version = belief.version
+    assert belief.integrate(odd) and belief.version == version + 1
+    assert belief.integrate(odd) and belief.version == version + 2
+    assert first
