@@ -173,6 +173,7 @@ class RescueSim:
         self._action_of_offset = {dr * self._width + dc: k for k, (dr, dc) in enumerate(ACTIONS)}
         self._index = {a: i for i, a in enumerate(self.agents_all)}
         self._has_hazards = bool(self.mission.world.hazards.hazards)
+        self._step_s = self.mission.step_duration_s
         self._cells: list[Cell] = []  # every agent's cell, fleet order
         self._positions: np.ndarray | None = None
         self._flat = np.zeros(len(self.agents_all), dtype=np.intp)  # cell in the padded map
@@ -217,12 +218,12 @@ class RescueSim:
         self.planner.actions = actions
         self.planner.rewards = {}
         world, sensor = self.mission.world, self.mission.sensor
-        t_s = engine.step * self.mission.step_duration_s
+        t_s = engine.step * self._step_s
         moves = engine.decide()
         engine.advance(execute_moves(engine, world, sensor, moves, t_s))
         # without hazards no cell a UAV can reach is ever blocked: the check would find nothing
         if self._has_hazards and not engine.done:
-            fail_in_hazards(engine, world, engine.step * self.mission.step_duration_s)
+            fail_in_hazards(engine, world, engine.step * self._step_s)
         rewards = {a: self.planner.rewards.get(a, 0.0) for a in before}
         left = {a: engine.failed[a] for a in before if a in engine.failed}
         self._sync()
