@@ -1,6 +1,7 @@
 """The longest silences in a flight's tlog, per system: between its HEARTBEATs, between its
 LOCAL_POSITION_NED, and between any two of its messages (wall time of the controller's record);
-and how fast its clock ran (LOCAL_POSITION_NED ``time_boot_ms`` per wall second, over 2 s windows).
+how fast its clock ran (LOCAL_POSITION_NED ``time_boot_ms`` per wall second, over 2 s windows);
+and how many of its messages never reached the record (gaps in its MAVLink sequence numbers).
 
 Why the controller judges a link by everything it hears (docs/fly.md, Link loss): on a loaded
 machine PX4 SIH paused its heartbeats for far longer than its telemetry.
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import statistics
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 from pymavlink import mavutil
@@ -23,18 +25,32 @@ GCS_SYSID = 255
 RATE_WINDOW_S = 2.0
 
 
-def silences(tlog: Path) -> tuple[dict[int, dict[str, list[float]]], dict[int, list[float]]]:
-    """Per system id: the gaps (s) between consecutive HEARTBEATs, positions and messages;
-    and its clock's rate (vehicle s per wall s) per window."""
+@dataclass
+class Silences:
+    """Per system id: the gaps (s) between consecutive HEARTBEATs, positions and messages,
+    its clock's rate (vehicle s per wall s) per window, and its messages missing by sequence."""
+
+    gaps: dict[int, dict[str, list[float]]]
+    rates: dict[int, list[float]]
+    missing: dict[int, int]
+
+
+def silences(tlog: Path) -> Silences:
+    """Read ``tlog`` (the autopilot component 1 of every system but the ground station)."""
     last: dict[tuple[int, str], float] = {}
     gaps: dict[int, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     rates: dict[int, list[float]] = defaultdict(list)
     window: dict[int, tuple[float, float]] = {}  # wall, vehicle time at its start
+    seq: dict[int, int] = {}
+    missing: dict[int, int] = defaultdict(int)
     log = mavutil.mavlink_connection(str(tlog))
     while (msg := log.recv_match()) is not None:
         sysid = msg.get_srcSystem()
         if sysid in (0, GCS_SYSID) or msg.get_srcComponent() != 1:
             continue
+        if sysid in seq:
+            missing[sysid] += (msg.get_seq() - seq[sysid] - 1) % 256
+        seq[sysid] = msg.get_seq()
         if msg.get_type() == "LOCAL_POSITION_NED":
             wall, boot = msg._timestamp, msg.time_boot_ms / 1000.0
             start = window.setdefault(sysid, (wall, boot))
@@ -47,30 +63,31 @@ def silences(tlog: Path) -> tuple[dict[int, dict[str, list[float]]], dict[int, l
             if then is not None:
                 gaps[sysid][kind].append(msg._timestamp - then)
             last[(sysid, kind)] = msg._timestamp
-    return gaps, rates
+    return Silences(gaps, rates, missing)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("tlog", type=Path)
     args = parser.parse_args()
-    gaps, rates = silences(args.tlog)
+    found = silences(args.tlog)
     print(
-        "| system | messages | longest gap: HEARTBEAT | LOCAL_POSITION_NED | any message "
-        "| clock rate: min, median, max |"
+        "| system | messages | missing (sequence) | longest gap: HEARTBEAT | LOCAL_POSITION_NED "
+        "| any message | clock rate: min, median, max |"
     )
-    print("|---|---|---|---|---|---|")
-    for sysid, by_kind in sorted(gaps.items()):
+    print("|---|---|---|---|---|---|---|")
+    for sysid, by_kind in sorted(found.gaps.items()):
 
         def worst(kind: str, by_kind: dict[str, list[float]] = by_kind) -> str:
             g = by_kind.get(kind)
             return f"{max(g):.2f} s (median {statistics.median(g):.2f})" if g else "-"
 
         count = len(by_kind["any"]) + 1
-        r = rates.get(sysid)
+        r = found.rates.get(sysid)
         rate = f"{min(r):.1f}, {statistics.median(r):.1f}, {max(r):.1f}" if r else "-"
         print(
-            f"| {sysid} | {count} | {worst('HEARTBEAT')} | {worst('LOCAL_POSITION_NED')} "
+            f"| {sysid} | {count} | {found.missing[sysid]} | {worst('HEARTBEAT')} "
+            f"| {worst('LOCAL_POSITION_NED')} "
             f"| {worst('any')} | {rate} |"
         )
 
