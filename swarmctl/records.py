@@ -1,10 +1,12 @@
-"""The flight record: a standard ``.tlog`` and an ``events.jsonl``, both flushed as written.
+"""The flight record: a standard ``.tlog`` and an ``events.jsonl``, both flushed as they go.
 
 A ``.tlog`` is what MAVProxy, QGroundControl and pymavlink's ``mavlogdump.py`` read: each raw
 MAVLink packet preceded by its receive/send time as an 8-byte big-endian count of microseconds
 since the Unix epoch. ``events.jsonl`` holds one JSON object per line (planner decisions, victims,
-state changes, faults); the schema is in ``docs/records.md``. Each record is written and flushed
-whole, so a crash loses at most the record being written; the readers here stop cleanly at a
+state changes, faults); the schema is in ``docs/records.md``. Each event is written and flushed
+whole as it happens; tlog records are written whole, in batches at most ``TLOG_FLUSH_S`` apart
+(one system call per packet was a tenth of the controller's CPU at 250 vehicles), so a crash
+loses at most the last batch of packets and no event; the readers here stop cleanly at a
 truncated tail and say where, and skip (and list) garbage inside a file instead of stopping.
 """
 
@@ -21,29 +23,49 @@ from typing import IO, Any
 from pymavlink.dialects.v20 import ardupilotmega as _dialect
 
 _STAMP = struct.Struct(">Q")
+#: tlog records wait at most this long (s, from the oldest, checked at each write) or until
+#: ``_TLOG_BATCH_BYTES`` are pending before they are written
+TLOG_FLUSH_S = 0.1
+_TLOG_BATCH_BYTES = 1 << 16
 _MAGIC_V1 = 0xFE
 _MAGIC_V2 = 0xFD
 
 
 class TlogWriter:
-    """Appends timestamped raw MAVLink packets to a ``.tlog`` file, flushing each one."""
+    """Appends timestamped raw MAVLink packets to a ``.tlog`` file, in batches: written once
+    ``TLOG_FLUSH_S`` has passed since the oldest pending record (seen at the next write: a
+    flight writes its GCS heartbeat every second) or 64 KiB are pending, and at ``close``."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file: IO[bytes] | None = open(self.path, "ab", buffering=0)  # noqa: SIM115
+        self._pending = bytearray()
+        self._oldest_s = 0.0  # monotonic time of the oldest pending record
         self.packets = 0
 
     def write(self, packet: bytes, t_unix_s: float | None = None) -> None:
         """Record one whole MAVLink packet (as sent or received) at ``t_unix_s`` (now if None)."""
         if self._file is None:
             return
-        stamp = int((time.time() if t_unix_s is None else t_unix_s) * 1e6)
-        self._file.write(_STAMP.pack(stamp) + bytes(packet))
+        now = time.monotonic()
+        if not self._pending:
+            self._oldest_s = now
+        self._pending += _STAMP.pack(int((time.time() if t_unix_s is None else t_unix_s) * 1e6))
+        self._pending += packet
         self.packets += 1
+        if now - self._oldest_s >= TLOG_FLUSH_S or len(self._pending) >= _TLOG_BATCH_BYTES:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write every pending record now."""
+        if self._file is not None and self._pending:
+            self._file.write(self._pending)
+            self._pending.clear()
 
     def close(self) -> None:
         if self._file is not None:
+            self.flush()
             self._file.close()
             self._file = None
 

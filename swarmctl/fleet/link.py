@@ -291,34 +291,25 @@ class _Skimmed:
 class SkimParser(mavlink.MAVLink):
     """pymavlink's parser that skims: a frame whose message id the link does not decode is
     only length- and CRC-checked (the CRC is C code) and returned as ``_Skimmed``; unpacking a
-    payload into a message object is most of a decode's cost. ``skim`` also lets the link take
-    a datagram that is exactly one such frame without the byte-by-byte framing. With a signing
-    key every frame goes through the full decode, which checks the signature."""
+    payload into a message object is most of a decode's cost. A datagram that is exactly one
+    whole frame (what autopilots send over UDP) skips pymavlink's byte-by-byte framing and is
+    skimmed or decoded at once. With a signing key every frame goes through the full decode,
+    which checks the signature."""
 
     def __init__(self, link: Link, source_system: int, source_component: int) -> None:
         super().__init__(None, source_system, source_component)
         self._link = link
 
-    def skim(self, frame: bytes | bytearray) -> _Skimmed | None:
-        """``frame`` as ``_Skimmed`` when it is one whole, valid frame of a type the link does
-        not decode; None: parse or decode it the normal way (which also counts bad ones)."""
+    def skim(self, frame: bytes | bytearray, msg_id: int) -> _Skimmed | None:
+        """Whole frame ``frame`` of ``msg_id`` as ``_Skimmed`` when the link does not decode
+        that type and its CRC holds; None: decode it the normal way (which also counts a
+        bad one)."""
         decoded = self._link.decoded_ids
-        if decoded is None or self.signing.secret_key is not None or len(frame) < 8:
-            return None
-        if frame[0] == mavlink.PROTOCOL_MARKER_V2 and len(frame) >= 12:
-            if frame[2] & ~mavlink.MAVLINK_IFLAG_SIGNED:
-                return None
-            header, signature = 10, 13 if frame[2] & mavlink.MAVLINK_IFLAG_SIGNED else 0
-            msg_id = frame[7] | frame[8] << 8 | frame[9] << 16
-        elif frame[0] == mavlink.PROTOCOL_MARKER_V1:
-            header, signature, msg_id = 6, 0, frame[5]
-        else:
-            return None
-        end = header + frame[1]
-        if msg_id in decoded or len(frame) != end + 2 + signature:
+        if decoded is None or msg_id in decoded or self.signing.secret_key is not None:
             return None
         kind = mavlink.mavlink_map.get(msg_id)
         if kind is not None:  # an unknown id has no CRC extra: nothing to check it with
+            end = len(frame) - 2 - (13 if frame[0] == mavlink.PROTOCOL_MARKER_V2 and frame[2] else 0)
             crc = mavlink.x25crc(bytes(frame[1:end]) + bytes((kind.crc_extra,))).crc
             if crc != frame[end] | frame[end + 1] << 8:
                 return None
@@ -326,12 +317,44 @@ class SkimParser(mavlink.MAVLink):
 
     def frames(self, data: bytes) -> list[mavlink.MAVLink_message | _Skimmed]:
         """Every frame completed by ``data`` (bad ones as BAD_DATA messages)."""
-        if not self.buf_len():  # nothing pending: a datagram of one unread frame is skimmed
-            skimmed = self.skim(data)
-            if skimmed is not None:
-                return [skimmed]
+        if not self.buf_len():  # nothing pending: a datagram of one frame needs no framing
+            msg_id = whole_frame_id(data)
+            if msg_id is not None:
+                return [self._one(data, msg_id)]
         return list(self.parse_buffer(data) or [])
 
+    def _one(self, frame: bytes, msg_id: int) -> mavlink.MAVLink_message | _Skimmed:
+        """One whole frame, skimmed or decoded, as ``parse_buffer`` would return it."""
+        skimmed = self.skim(frame, msg_id)
+        if skimmed is not None:
+            return skimmed
+        self.total_packets_received += 1
+        buf = bytearray(frame)
+        try:
+            return super().decode(buf)
+        except mavlink.MAVError as exc:
+            self.total_receive_errors += 1
+            return mavlink.MAVLink_bad_data(buf, exc.message)
+
     def decode(self, msgbuf: bytearray) -> mavlink.MAVLink_message:
-        skimmed = self.skim(msgbuf)
+        msg_id = whole_frame_id(msgbuf)
+        skimmed = self.skim(msgbuf, msg_id) if msg_id is not None else None
         return skimmed if skimmed is not None else super().decode(msgbuf)  # type: ignore[return-value]
+
+
+def whole_frame_id(frame: bytes | bytearray) -> int | None:
+    """The message id of ``frame`` when it is exactly one frame by its header (MAVLink 1, or 2
+    with no incompatibility flag but signing); None otherwise (the parser frames it)."""
+    if len(frame) < 8:
+        return None
+    if frame[0] == mavlink.PROTOCOL_MARKER_V2:
+        flags = frame[2]
+        if len(frame) < 12 or flags & ~mavlink.MAVLINK_IFLAG_SIGNED:
+            return None
+        signature = 13 if flags else 0
+        if len(frame) != 12 + frame[1] + signature:
+            return None
+        return frame[7] | frame[8] << 8 | frame[9] << 16
+    if frame[0] == mavlink.PROTOCOL_MARKER_V1 and len(frame) == 8 + frame[1]:
+        return frame[5]
+    return None

@@ -8,6 +8,14 @@ where that is refused or never acknowledged it falls back to the legacy REQUEST_
 the stream group that carries the message (ArduPilot's ``STREAM_*`` groups in
 ``ArduCopter/GCS_Mavlink.cpp``). A message that stops arriving while the link is up is asked for
 again: an autopilot reboot resets its rates, and a lost link may have lost the request.
+
+A request at 0 Hz asks the autopilot to stop a stream the controller never reads (interval -1:
+PX4 ``MavlinkReceiver::set_message_interval`` stops a stream for any interval below 0). PX4 sends
+dozens of them unasked, ATTITUDE and GLOBAL_POSITION_INT at up to 100 and 50 Hz, and every
+datagram costs the controller a loop wake-up, a frame check and a tlog record even when it is
+never decoded: at 250 vehicles they were most of its CPU (docs/fly.md, "Fleet scale"). A stopped
+stream is asked once per connection (again after a reboot or a regained link, like the others)
+and never counts as missing.
 """
 
 from __future__ import annotations
@@ -31,7 +39,8 @@ STALE_INTERVALS = 5
 
 @dataclass(frozen=True)
 class StreamRequest:
-    """One message the controller reads, the rate it needs (vehicle time) and its legacy group."""
+    """One message the controller reads, the rate it needs (vehicle time) and its legacy group;
+    a rate of 0 asks the autopilot to stop sending it."""
 
     name: str
     rate_hz: float
@@ -42,8 +51,13 @@ class StreamRequest:
         return int(getattr(mavlink, f"MAVLINK_MSG_ID_{self.name}"))
 
     @property
+    def wanted(self) -> bool:
+        """True for a message the controller reads; False for one it asks to stop."""
+        return self.rate_hz > 0
+
+    @property
     def interval_us(self) -> float:
-        return 1e6 / self.rate_hz
+        return 1e6 / self.rate_hz if self.wanted else -1.0
 
 
 @dataclass
@@ -80,7 +94,9 @@ class StreamKeeper:
     ) -> None:
         self.status: dict[int, StreamStatus] = {r.msg_id: StreamStatus(r) for r in requests}
         self._stale_s = {
-            r.msg_id: max(stale_s, STALE_INTERVALS / r.rate_hz / time_scale) for r in requests
+            r.msg_id: max(stale_s, STALE_INTERVALS / r.rate_hz / time_scale)
+            for r in requests
+            if r.wanted
         }
         self._command = command
         self._send_data_stream = send_data_stream
@@ -104,13 +120,17 @@ class StreamKeeper:
         """Names of requested messages not heard within ``stale_s`` (never, or stopped)."""
         now = time.monotonic()
         return [
-            s.request.name
-            for msg_id, s in self.status.items()
-            if s.last_seen_s is None or now - s.last_seen_s > self._stale_s[msg_id]
+            self.status[msg_id].request.name
+            for msg_id, stale_s in self._stale_s.items()
+            if (seen := self.status[msg_id].last_seen_s) is None or now - seen > stale_s
         ]
 
     def never_heard(self) -> list[str]:
-        return [s.request.name for s in self.status.values() if s.last_seen_s is None]
+        return [
+            s.request.name
+            for s in self.status.values()
+            if s.request.wanted and s.last_seen_s is None
+        ]
 
     async def run(self, link_ok: Callable[[], bool], check_s: float) -> None:
         """Ask for every stream, then re-ask the stale ones while the link is up; forever."""
@@ -125,12 +145,16 @@ class StreamKeeper:
                 pass
 
     async def check(self) -> None:
-        """Ask for each message never asked, or unheard for ``stale_s`` and not asked lately."""
+        """Ask for each message never asked, or unheard for ``stale_s`` and not asked lately;
+        a stream to stop only when never asked."""
         now = time.monotonic()
         for msg_id, s in self.status.items():
-            fresh = s.last_seen_s is not None and now - s.last_seen_s <= self._stale_s[msg_id]
-            if s.asked_s is None or (not fresh and now - s.asked_s >= self.retry_s):
+            if s.asked_s is None:
                 await self._ask(s)
+            elif msg_id in self._stale_s and now - s.asked_s >= self.retry_s:
+                seen = s.last_seen_s
+                if seen is None or now - seen > self._stale_s[msg_id]:
+                    await self._ask(s)
 
     async def _ask(self, s: StreamStatus) -> None:
         r = s.request

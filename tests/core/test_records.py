@@ -43,6 +43,29 @@ def test_truncated_tlog_stops_at_the_last_whole_record(tmp_path):
     assert "truncated" in scan.reason
 
 
+def test_tlog_records_are_written_in_batches_bounded_in_time_and_size(tmp_path, monkeypatch):
+    """Pending records reach the file once TLOG_FLUSH_S has passed since the oldest (at the
+    next write), once 64 KiB are pending, and at close; never one system call per packet."""
+    now = [1000.0]
+    monkeypatch.setattr(records.time, "monotonic", lambda: now[0])
+    path = tmp_path / "batched.tlog"
+    tlog = records.TlogWriter(path)
+    packets = _packets(3)
+    tlog.write(packets[0])
+    tlog.write(packets[1])
+    assert path.stat().st_size == 0
+    now[0] += records.TLOG_FLUSH_S
+    tlog.write(packets[2])
+    assert len(records.read_tlog(path).records) == 3
+    big = bytes(_packets(1)[0])
+    for _ in range((1 << 16) // (8 + len(big)) + 1):
+        tlog.write(big)
+    assert path.stat().st_size > 1 << 16
+    tlog.write(packets[0])
+    tlog.close()
+    assert len(records.read_tlog(path).records) == tlog.packets
+
+
 def test_a_file_that_is_not_a_tlog_is_refused(tmp_path):
     path = tmp_path / "notes.tlog"
     path.write_text("these are not MAVLink packets at all\n")

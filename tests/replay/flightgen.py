@@ -99,6 +99,7 @@ class _Recorder:
         link = self.links.setdefault((sysid, compid), mavlink.MAVLink(None, sysid, compid))
         seq = link.seq
         raw = msg.pack(link)
+        self.tlog.flush()  # the offset of this record is the file's size before it
         self.flight.offsets.append(self.tlog.path.stat().st_size)
         self.n += 1
         self.tlog.write(raw, self.wall(t) + self.n * 1e-5)
