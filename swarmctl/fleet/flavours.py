@@ -165,31 +165,12 @@ PX4 = Flavour(
     takeoff_altitude_in_param7=False,
     setpoints_before_offboard=5,
     # PX4 streams these unasked on its links, but at rates of its choosing per link mode
-    # (mavlink_main.cpp configure_streams_to_default): ask for the rates we need, then stop
-    # its fast defaults the controller never reads (normal mode: ATTITUDE 15 Hz,
-    # ATTITUDE_QUATERNION 10, GLOBAL_POSITION_INT 5, VFR_HUD 4; onboard mode: ATTITUDE 100,
-    # ATTITUDE_QUATERNION / HIGHRES_IMU / GLOBAL_POSITION_INT 50, ODOMETRY 30, GPS_RAW_INT on
-    # every sample; SITL's GCS link adds 50 Hz ATTITUDE and GLOBAL_POSITION_INT, px4-rc.mavlink)
+    # (mavlink_main.cpp configure_streams_to_default): ask for the rates we need
     telemetry=(
         StreamRequest("LOCAL_POSITION_NED", 10.0),
         StreamRequest("SYS_STATUS", 2.0),
         StreamRequest("EXTENDED_SYS_STATE", 2.0),
         StreamRequest("BATTERY_STATUS", 1.0),
-        *(
-            StreamRequest(name, 0.0)
-            for name in (
-                "ATTITUDE",
-                "GLOBAL_POSITION_INT",
-                "ATTITUDE_QUATERNION",
-                "HIGHRES_IMU",
-                "ODOMETRY",
-                "GPS_RAW_INT",
-                "VFR_HUD",
-                "ALTITUDE",
-                "ATTITUDE_TARGET",
-                "POSITION_TARGET_LOCAL_NED",
-            )
-        ),
     ),
     ready_health_bits=MAV_SYS_STATUS_PREARM_CHECK,
     ready_needs_local_position=True,

@@ -14,7 +14,9 @@ stream peer that has gone (a closed TCP connection) frees its systems for the ne
 
 Decoding is skimmed: subscribers say which message types they read, and a frame of any other
 type is framed, CRC-checked, counted and logged but never unpacked (``SkimParser``). A
-subscriber or observer that names no types makes the link decode everything.
+subscriber or observer that names no types makes the link decode everything. Skimmed frames are
+counted per source component and message id (``unread``): what a vehicle's stream keeper asks
+its autopilot to stop sending.
 """
 
 from __future__ import annotations
@@ -83,6 +85,8 @@ class Link:
         self._bound: dict[int, Peer] = {}  # sysid -> the peer it belongs to
         self._conflicts: set[tuple[Peer, int]] = set()  # (peer, sysid) already reported
         self._subscribers: dict[int, _Subscriber] = {}
+        #: (sysid, compid) -> message id -> frames skimmed since that system was subscribed
+        self._unread: dict[tuple[int, int], dict[int, int]] = {}
         self._observers: list[tuple[Handler, frozenset[str] | None]] = []
         #: message ids decoded (None: all), from what subscribers and observers read
         self.decoded_ids: frozenset[int] | None = frozenset()
@@ -171,6 +175,15 @@ class Link:
         self._observers = [(h, k) for h, k in self._observers if h != handler]
         self._update_decoded()
 
+    def unread(self, sysid: int, compid: int) -> dict[int, int]:
+        """Frames per message id from component ``compid`` of ``sysid`` that nobody on the link
+        reads (skimmed, and still not decoded), counted since the system was subscribed."""
+        decoded = self.decoded_ids
+        counts = self._unread.get((sysid, compid), {})
+        if decoded is None:
+            return {}
+        return {m: n for m, n in counts.items() if m not in decoded}
+
     def bound_peer(self, sysid: int) -> Peer | None:
         """The peer system ``sysid`` belongs to (None: not heard yet)."""
         return self._bound.get(sysid)
@@ -203,6 +216,10 @@ class Link:
             self.tlog.write(msg.get_msgbuf())
         if isinstance(msg, _Skimmed):
             self.stats.skimmed += 1
+            source = msg.source
+            if source[0] in self._subscribers and self._bound.get(source[0]) == peer:
+                counts = self._unread.setdefault(source, {})
+                counts[msg.msg_id] = counts.get(msg.msg_id, 0) + 1
             return
         sysid = msg.get_srcSystem()
         if not self._from_owner(sysid, peer):
@@ -283,6 +300,13 @@ class _Skimmed:
     def __init__(self, msg_id: int, buf: bytes) -> None:
         self.msg_id = msg_id
         self._buf = buf
+
+    @property
+    def source(self) -> tuple[int, int]:
+        """(sysid, compid) from the header."""
+        if self._buf[0] == mavlink.PROTOCOL_MARKER_V2:
+            return self._buf[5], self._buf[6]
+        return self._buf[3], self._buf[4]
 
     def get_msgbuf(self) -> bytes:
         return self._buf

@@ -9,20 +9,22 @@ the stream group that carries the message (ArduPilot's ``STREAM_*`` groups in
 ``ArduCopter/GCS_Mavlink.cpp``). A message that stops arriving while the link is up is asked for
 again: an autopilot reboot resets its rates, and a lost link may have lost the request.
 
-A request at 0 Hz asks the autopilot to stop a stream the controller never reads (interval -1:
-PX4 ``MavlinkReceiver::set_message_interval`` stops a stream for any interval below 0). PX4 sends
-dozens of them unasked, ATTITUDE and GLOBAL_POSITION_INT at up to 100 and 50 Hz, and every
-datagram costs the controller a loop wake-up, a frame check and a tlog record even when it is
-never decoded: at 250 vehicles they were most of its CPU (docs/fly.md, "Fleet scale"). A stopped
-stream is asked once per connection (again after a reboot or a regained link, like the others)
-and never counts as missing.
+Whatever else the autopilot streams and nobody on the link reads is asked to stop
+(SET_MESSAGE_INTERVAL with interval -1: PX4 ``MavlinkReceiver::set_message_interval`` stops a
+stream for any interval below 0, ArduPilot ``GCS_MAVLINK::set_message_interval`` for -1) once
+``STOP_UNREAD_AFTER`` of its frames have arrived: PX4 sends dozens of streams unasked,
+ATTITUDE and GLOBAL_POSITION_INT at up to 100 and 50 Hz, and each datagram costs the controller
+a loop wake-up, a frame check and a tlog record even when it is never decoded (at 250 vehicles
+they were most of its CPU: docs/fly.md, "Fleet scale"). Each is asked once per autopilot boot;
+a refusal is recorded, not retried. On a link shared with another ground station, that station
+loses those streams too (PX4 and ArduPilot keep rates per link, not per client).
 """
 
 from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import Awaitable, Callable, Sequence
+from collections.abc import Awaitable, Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -35,12 +37,15 @@ DATA_STREAM_POSITION = mavlink.MAV_DATA_STREAM_POSITION  # LOCAL_POSITION_NED, .
 DATA_STREAM_EXTRA3 = mavlink.MAV_DATA_STREAM_EXTRA3  # EKF_STATUS_REPORT, BATTERY_STATUS, ...
 #: a stream counts as stopped after this many of its intervals without a message
 STALE_INTERVALS = 5
+#: an unread message is asked to stop after this many frames (a 50 Hz stream within 0.4 s, a
+#: 1 Hz one within 20 s; a message sent now and then, never)
+STOP_UNREAD_AFTER = 20
 
 
 @dataclass(frozen=True)
 class StreamRequest:
     """One message the controller reads, the rate it needs (vehicle time) and its legacy group;
-    a rate of 0 asks the autopilot to stop sending it."""
+    rate 0: a message it asks the autopilot to stop."""
 
     name: str
     rate_hz: float
@@ -51,13 +56,8 @@ class StreamRequest:
         return int(getattr(mavlink, f"MAVLINK_MSG_ID_{self.name}"))
 
     @property
-    def wanted(self) -> bool:
-        """True for a message the controller reads; False for one it asks to stop."""
-        return self.rate_hz > 0
-
-    @property
     def interval_us(self) -> float:
-        return 1e6 / self.rate_hz if self.wanted else -1.0
+        return 1e6 / self.rate_hz if self.rate_hz > 0 else -1.0
 
 
 @dataclass
@@ -70,6 +70,7 @@ class StreamStatus:
     asked_s: float | None = None
     last_seen_s: float | None = None
     asks: int = 0
+    answered: bool = False  # a COMMAND_ACK came (accepted or refused)
 
 
 class StreamKeeper:
@@ -79,7 +80,8 @@ class StreamKeeper:
     ``send_data_stream(group, rate_hz)`` sends REQUEST_DATA_STREAM. A message unheard for
     ``STALE_INTERVALS`` of its intervals (``time_scale`` vehicle seconds per wall second), and
     at least ``stale_s`` wall, while the link is up is asked for again, at most every
-    ``retry_s``.
+    ``retry_s``. ``unread()`` counts the autopilot's frames per message id that nobody reads;
+    those past ``STOP_UNREAD_AFTER`` are asked to stop (``stopped``).
     """
 
     def __init__(
@@ -91,17 +93,19 @@ class StreamKeeper:
         retry_s: float,
         on_request: Callable[[StreamStatus], None] | None = None,
         time_scale: float = 1.0,
+        unread: Callable[[], Mapping[int, int]] | None = None,
     ) -> None:
         self.status: dict[int, StreamStatus] = {r.msg_id: StreamStatus(r) for r in requests}
         self._stale_s = {
-            r.msg_id: max(stale_s, STALE_INTERVALS / r.rate_hz / time_scale)
-            for r in requests
-            if r.wanted
+            r.msg_id: max(stale_s, STALE_INTERVALS / r.rate_hz / time_scale) for r in requests
         }
         self._command = command
         self._send_data_stream = send_data_stream
         self.retry_s = retry_s
         self.on_request = on_request
+        self._unread = unread
+        #: unread messages asked to stop since the autopilot booted, by message id
+        self.stopped: dict[int, StreamStatus] = {}
         self._wake = asyncio.Event()
 
     def heard(self, msg_id: int) -> None:
@@ -111,26 +115,28 @@ class StreamKeeper:
             s.last_seen_s = time.monotonic()
 
     def ask_again(self) -> None:
-        """Ask for everything at the next check (after a link regain or a reboot)."""
+        """Ask for everything at the next check (after a link regain: the requests may have
+        been lost with it; what was stopped stays stopped)."""
         for s in self.status.values():
             s.asked_s = None
         self._wake.set()
+
+    def rebooted(self) -> None:
+        """The autopilot restarted with its default rates: ask again, and stop again."""
+        self.stopped.clear()
+        self.ask_again()
 
     def missing(self) -> list[str]:
         """Names of requested messages not heard within ``stale_s`` (never, or stopped)."""
         now = time.monotonic()
         return [
-            self.status[msg_id].request.name
-            for msg_id, stale_s in self._stale_s.items()
-            if (seen := self.status[msg_id].last_seen_s) is None or now - seen > stale_s
+            s.request.name
+            for msg_id, s in self.status.items()
+            if s.last_seen_s is None or now - s.last_seen_s > self._stale_s[msg_id]
         ]
 
     def never_heard(self) -> list[str]:
-        return [
-            s.request.name
-            for s in self.status.values()
-            if s.request.wanted and s.last_seen_s is None
-        ]
+        return [s.request.name for s in self.status.values() if s.last_seen_s is None]
 
     async def run(self, link_ok: Callable[[], bool], check_s: float) -> None:
         """Ask for every stream, then re-ask the stale ones while the link is up; forever."""
@@ -145,16 +151,24 @@ class StreamKeeper:
                 pass
 
     async def check(self) -> None:
-        """Ask for each message never asked, or unheard for ``stale_s`` and not asked lately;
-        a stream to stop only when never asked."""
+        """Ask for each message never asked, or unheard for ``stale_s`` and not asked lately."""
         now = time.monotonic()
         for msg_id, s in self.status.items():
-            if s.asked_s is None:
+            fresh = s.last_seen_s is not None and now - s.last_seen_s <= self._stale_s[msg_id]
+            if s.asked_s is None or (not fresh and now - s.asked_s >= self.retry_s):
                 await self._ask(s)
-            elif msg_id in self._stale_s and now - s.asked_s >= self.retry_s:
-                seen = s.last_seen_s
-                if seen is None or now - seen > self._stale_s[msg_id]:
-                    await self._ask(s)
+        if self._unread is None:
+            return
+        for msg_id, frames in list(self._unread().items()):
+            status = self.stopped.get(msg_id)
+            if status is None:
+                kind = mavlink.mavlink_map.get(msg_id)
+                if frames < STOP_UNREAD_AFTER or kind is None:
+                    continue
+                status = self.stopped[msg_id] = StreamStatus(StreamRequest(kind.msgname, 0.0))
+            elif status.answered or now - (status.asked_s or 0.0) < self.retry_s:
+                continue  # stopped or refused; an unanswered request is asked again
+            await self._ask(status)
 
     async def _ask(self, s: StreamStatus) -> None:
         r = s.request
@@ -167,9 +181,9 @@ class StreamKeeper:
                 r.interval_us,
                 call=f"set_message_interval {r.name}",
             )
-            s.method, s.result = "interval", "ACCEPTED"
+            s.method, s.result, s.answered = "interval", "ACCEPTED", True
         except CommandError as exc:
-            s.result = str(exc)
+            s.result, s.answered = str(exc), exc.result is not None
             if r.data_stream is None:
                 s.method = "interval"
             else:

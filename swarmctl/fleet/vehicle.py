@@ -349,7 +349,7 @@ class Vehicle:
         if self.time_boot_s is not None and t < self.time_boot_s - _REBOOT_BACKSTEP_S:
             log.warning("%s: autopilot clock went back %.1f s: rebooted", self.name, t)
             if self.streams is not None:
-                self.streams.ask_again()  # a reboot resets the stream rates
+                self.streams.rebooted()  # a reboot resets the stream rates
         self.time_boot_s = t
 
     def _sys_status(self, msg: mavlink.MAVLink_message) -> None:
@@ -417,6 +417,7 @@ class Vehicle:
             retry_s=c.stream_stale_s,
             on_request=self._stream_requested,
             time_scale=c.time_scale,
+            unread=lambda: self.link.unread(self.sysid, self._command_target()[1]),
         )
         await self.streams.run(lambda: self.link_ok, c.stream_check_s)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -212,7 +213,14 @@ async def _fly_fleet(
         loop = MissionLoop(mission, options, speedup, timing, records, events, fleet.vehicles)
         loop.state.tasks.watch(fleet.check)  # a crashed fleet task aborts the flight too
         guard_telemetry(loop.state, loop.recorder)
-        return await loop.run()
+        # what exists now (the imports, the fleet, the loop) lives as long as the flight: kept
+        # out of the cyclic collector, whose full passes over it stopped the event loop for
+        # 50-200 ms at 250 vehicles, every UAV's setpoint stream with it (docs/fly.md)
+        gc.freeze()
+        try:
+            return await loop.run()
+        finally:
+            gc.unfreeze()
 
 
 def _records_dir(logs_dir: Path, mission_name: str) -> Path:
