@@ -333,7 +333,8 @@ class SkimParser(mavlink.MAVLink):
             return None
         kind = mavlink.mavlink_map.get(msg_id)
         if kind is not None:  # an unknown id has no CRC extra: nothing to check it with
-            end = len(frame) - 2 - (13 if frame[0] == mavlink.PROTOCOL_MARKER_V2 and frame[2] else 0)
+            signed = frame[0] == mavlink.PROTOCOL_MARKER_V2 and frame[2]
+            end = len(frame) - 2 - (13 if signed else 0)
             crc = mavlink.x25crc(bytes(frame[1:end]) + bytes((kind.crc_extra,))).crc
             if crc != frame[end] | frame[end + 1] << 8:
                 return None

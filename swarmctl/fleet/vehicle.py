@@ -151,6 +151,8 @@ class Vehicle:
         self._own_clock = clock is None
         self._clock = clock or StreamClock(self._capped(self.config.setpoint_rate_hz))
         self._stream = SetpointStream(self._send_setpoint, self._clock, self._watchdog_fired)
+        #: the target being streamed and its message (see ``_send_setpoint``)
+        self._setpoint: tuple[Target, mavlink.MAVLink_message] | None = None
         self._tasks: TaskOwner | None = None
         self._own_tasks = False
         self._monitor: asyncio.Task[None] | None = None
@@ -709,13 +711,15 @@ class Vehicle:
         return min(rate_hz, self.config.setpoint_rate_max_hz)
 
     def _send_setpoint(self, t: Target) -> None:
+        """Built once per target, only its time stamp renewed per send: 20 Hz x 250 vehicles
+        is 5,000 sends a second, each paying for every object it makes."""
         flavour = self.flavour
         if flavour is None:
             return
-        sysid, compid = self._command_target()
-        self._send(
-            self.link.mav.set_position_target_local_ned_encode(
-                self.link.time_boot_ms(),
+        if self._setpoint is None or self._setpoint[0] is not t:
+            sysid, compid = self._command_target()
+            msg = self.link.mav.set_position_target_local_ned_encode(
+                0,
                 sysid,
                 compid,
                 MAV_FRAME_LOCAL_NED,
@@ -732,7 +736,10 @@ class Vehicle:
                 0.0,
                 0.0,
             )
-        )
+            self._setpoint = (t, msg)
+        msg = self._setpoint[1]
+        msg.time_boot_ms = self.link.time_boot_ms()
+        self._send(msg)
 
     def _watchdog_fired(self) -> None:
         if self.on_watchdog is not None:

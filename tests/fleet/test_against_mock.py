@@ -7,6 +7,7 @@ import asyncio
 import contextlib
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_mock import MockConfig, MockFleet
 from sitl_mock.ports import free_udp_port
@@ -178,3 +179,44 @@ async def test_the_controller_asks_again_after_an_autopilot_reboot():
                     break
                 await asyncio.sleep(0.05)
             assert back(), {s.request.name: (s.asks, s.result) for s in v.streams.status.values()}
+
+
+async def test_the_controller_stops_the_streams_nobody_reads():
+    """PX4 streams ATTITUDE (50 Hz on the mock's GCS link) and VFR_HUD unasked; the controller
+    reads neither, so once STOP_UNREAD_AFTER frames have come it asks the autopilot to stop
+    them, and they stop, while what it reads keeps coming."""
+    async with MockFleet(
+        MockConfig(count=1, autopilot="px4", speedup=SPEEDUP, base_port=0)
+    ) as mock:
+        specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
+        config = FleetConfig(
+            discover_timeout_s=5.0,
+            vehicle=VehicleConfig(stream_check_s=0.5 / SPEEDUP, time_scale=SPEEDUP),
+        )
+        async with Fleet(specs, CELL_M, config=config) as fleet:
+            v = fleet.vehicles["u0"]
+            await v.wait_ready(10.0)
+            stop = {mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_VFR_HUD}
+
+            def stopped() -> bool:
+                done = v.streams.stopped
+                return all(m in done and done[m].result == "ACCEPTED" for m in stop)
+
+            for _ in range(200):  # bounded: 10 s
+                if stopped():
+                    break
+                await asyncio.sleep(0.05)
+            assert stopped(), {m: s.result for m, s in v.streams.stopped.items()}
+            assert not v.streams.status.keys() & v.streams.stopped.keys()
+            await asyncio.sleep(0.1)  # frames already on their way
+            before = v.link.unread(v.sysid, v.compid)
+            booted, positions = v.time_boot_s, []
+            v.add_listener("LOCAL_POSITION_NED", positions.append)
+            for _ in range(200):  # bounded: 10 s wall, 2 s of the vehicle's time
+                if v.time_boot_s - booted >= 2.0:
+                    break
+                await asyncio.sleep(0.05)
+            after = v.link.unread(v.sysid, v.compid)
+            assert v.time_boot_s - booted >= 2.0
+            assert all(after[m] == before[m] for m in stop), (before, after)
+            assert len(positions) >= 10  # 10 Hz asked, 2 s of vehicle time
