@@ -16,7 +16,8 @@ the shared network, in a subprocess (MAVSDK aborts at exit with many systems), a
 until it breaks or reaches N: how many reached offboard, its CPU and RSS.
 
 Targets: 250 UAVs at >= 10 Hz, p99 < 100 ms, all searching; <= 0.12 % of a core and <= 0.3 MiB
-per UAV at 250.
+per UAV at 250. RSS per UAV is printed both ways: the whole process over N, and the slope of the
+peak RSS between the smallest and the largest size (what one more vehicle costs).
 
     python benchmarks/bench_fleet.py [--sizes 64,128,250] [--window-s 40]
         [--topologies shared,ports] [--no-mavsdk]
@@ -323,7 +324,8 @@ def stop(proc: subprocess.Popen[bytes]) -> None:
         proc.wait(5)
 
 
-def run_size(n: int, topology: str, window_s: float) -> None:
+def run_size(n: int, topology: str, window_s: float) -> float:
+    """One flight of N vehicles; prints its line and returns the controller's peak RSS (MiB)."""
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         mission = write_mission(folder, n)
@@ -351,6 +353,7 @@ def run_size(n: int, topology: str, window_s: float) -> None:
         f"{ours['searching_s']:.1f} s",
         flush=True,
     )
+    return ours["rss_mib"]
 
 
 def main() -> int:
@@ -369,9 +372,14 @@ def main() -> int:
         "nearest-frontier planner",
         flush=True,
     )
+    rss: dict[str, dict[int, float]] = {}
     for n in sizes:
         for topology in args.topologies.split(","):
-            run_size(n, topology, args.window_s)
+            rss.setdefault(topology, {})[n] = run_size(n, topology, args.window_s)
+    if len(sizes) > 1:
+        lo, hi = min(sizes), max(sizes)
+        slopes = ", ".join(f"{t} {(r[hi] - r[lo]) / (hi - lo):.3f} MiB" for t, r in rss.items())
+        print(f"# RSS per added UAV (peak RSS slope from N={lo} to N={hi}): {slopes}", flush=True)
     if not args.no_mavsdk:
         for n in [s for s in MAVSDK_STEPS if s < max(sizes)] + [max(sizes)]:
             line, ok = run_mavsdk(n, min(args.window_s, 10.0), args.mavsdk_limit_s)

@@ -83,11 +83,17 @@ def test_the_real_autopilot_makes_the_decisions_of_the_mock(clean_flight):
 
 def test_every_message_used_was_asked_for_and_granted(clean_flight):
     """Both autopilots grant SET_MESSAGE_INTERVAL; an ack lost on a loaded machine is asked
-    again, but nothing is refused."""
+    again, but nothing is refused. What the controller asks to stop (rate 0: streamed and
+    unread) is never one it reads; an autopilot may refuse to stop a message that is no
+    stream of its own."""
     kind, _, flight = clean_flight
     asked = [e for e in _events(flight) if e["type"] == "stream_request"]
     by_uav: dict[str, set[str]] = {}
+    stopped: dict[str, set[str]] = {}
     for e in asked:
+        if e["rate_hz"] == 0:
+            stopped.setdefault(e["uav"], set()).add(e["message"])
+            continue
         assert e["result"] == "ACCEPTED" or "no COMMAND_ACK" in e["result"], e
         if e["result"] == "ACCEPTED":
             by_uav.setdefault(e["uav"], set()).add(e["message"])
@@ -95,6 +101,8 @@ def test_every_message_used_was_asked_for_and_granted(clean_flight):
     if kind == "ardupilot":
         wanted.add("EKF_STATUS_REPORT")
     assert by_uav == {"uav1": wanted, "uav2": wanted}
+    read = wanted | {"HEARTBEAT", "HOME_POSITION", "COMMAND_ACK", "STATUSTEXT", "PARAM_VALUE"}
+    assert not read & set().union(*stopped.values()), stopped
 
 
 def test_a_cut_link_marks_the_uav_lost_and_it_rejoins(tmp_path):
