@@ -152,6 +152,8 @@ class Vehicle:
         self._own_clock = clock is None
         self._clock = clock or StreamClock(self._capped(self.config.setpoint_rate_hz))
         self._stream = SetpointStream(self._send_setpoint, self._clock, self._watchdog_fired)
+        #: the target being streamed and its message (see ``_send_setpoint``)
+        self._setpoint: tuple[Target, mavlink.MAVLink_message] | None = None
         self._tasks: TaskOwner | None = None
         self._own_tasks = False
         self._monitor: asyncio.Task[None] | None = None
@@ -353,7 +355,7 @@ class Vehicle:
         if self.time_boot_s is not None and t < self.time_boot_s - _REBOOT_BACKSTEP_S:
             log.warning("%s: autopilot clock went back %.1f s: rebooted", self.name, t)
             if self.streams is not None:
-                self.streams.ask_again()  # a reboot resets the stream rates
+                self.streams.rebooted()  # a reboot resets the stream rates
         self.time_boot_s = t
 
     def _sys_status(self, msg: mavlink.MAVLink_message) -> None:
@@ -412,7 +414,7 @@ class Vehicle:
             if not self.link_ok or last is None:
                 continue
             silent = time.monotonic() - last
-            if silent > 2 * timeout or (silent > timeout and not self.link.unread()):
+            if silent > 2 * timeout or (silent > timeout and not self.link.backlog()):
                 self._set_link(False)
 
     async def _keep_streams(self) -> None:
@@ -429,6 +431,7 @@ class Vehicle:
             retry_s=c.stream_stale_s,
             on_request=self._stream_requested,
             time_scale=c.time_scale,
+            unread=lambda: self.link.unread(self.sysid, self._command_target()[1]),
         )
         await self.streams.run(lambda: self.link_ok, c.stream_check_s)
 
@@ -728,13 +731,15 @@ class Vehicle:
         return min(rate_hz, self.config.setpoint_rate_max_hz)
 
     def _send_setpoint(self, t: Target) -> None:
+        """Built once per target, only its time stamp renewed per send: 20 Hz x 250 vehicles
+        is 5,000 sends a second, each paying for every object it makes."""
         flavour = self.flavour
         if flavour is None:
             return
-        sysid, compid = self._command_target()
-        self._send(
-            self.link.mav.set_position_target_local_ned_encode(
-                self.link.time_boot_ms(),
+        if self._setpoint is None or self._setpoint[0] is not t:
+            sysid, compid = self._command_target()
+            msg = self.link.mav.set_position_target_local_ned_encode(
+                0,
                 sysid,
                 compid,
                 MAV_FRAME_LOCAL_NED,
@@ -751,7 +756,10 @@ class Vehicle:
                 0.0,
                 0.0,
             )
-        )
+            self._setpoint = (t, msg)
+        msg = self._setpoint[1]
+        msg.time_boot_ms = self.link.time_boot_ms()
+        self._send(msg)
 
     def _watchdog_fired(self) -> None:
         if self.on_watchdog is not None:
