@@ -5,9 +5,10 @@ MAVLink packet preceded by its receive/send time as an 8-byte big-endian count o
 since the Unix epoch. ``events.jsonl`` holds one JSON object per line (planner decisions, victims,
 state changes, faults); the schema is in ``docs/records.md``. Each event is written and flushed
 whole as it happens; tlog records are written whole, in batches at most ``TLOG_FLUSH_S`` apart
-(one system call per packet was a tenth of the controller's CPU at 250 vehicles), so a crash
-loses at most the last batch of packets and no event; the readers here stop cleanly at a
-truncated tail and say where, and skip (and list) garbage inside a file instead of stopping.
+(one system call per packet was about a tenth of the controller's CPU at 250 vehicles in a
+profile), so a crash loses at most the last batch of packets and no event; the readers here stop
+cleanly at a truncated tail and say where, and skip (and list) garbage inside a file instead of
+stopping.
 """
 
 from __future__ import annotations

@@ -215,7 +215,7 @@ async def _fly_fleet(
         guard_telemetry(loop.state, loop.recorder)
         # what exists now (the imports, the fleet, the loop) lives as long as the flight: kept
         # out of the cyclic collector, whose full passes over it stopped the event loop for
-        # 50-200 ms at 250 vehicles, every UAV's setpoint stream with it (docs/fly.md)
+        # longer than a setpoint period at 250 vehicles, every UAV's stream with it
         gc.freeze()
         try:
             return await loop.run()

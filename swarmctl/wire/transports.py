@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import itertools
-import socket
 from collections.abc import Callable, Hashable
 from typing import Any
 
@@ -68,22 +67,29 @@ class Transport:
         raise NotImplementedError
 
 
-#: datagrams read per wake-up of the loop at most, so one busy socket cannot starve the rest
-READS_PER_WAKE = 64
+class _Datagrams(asyncio.DatagramProtocol):
+    def __init__(self, owner: UdpTransport) -> None:
+        self.owner = owner
+        self.closed: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if not self.closed.done():
+            self.closed.set_result(None)
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        self.owner._received(data, addr)
+
+    def error_received(self, exc: Exception) -> None:  # e.g. ICMP port unreachable on udpout
+        self.owner.dropped += 1
 
 
 class UdpTransport(Transport):
-    """``udpin``: bind and answer every address heard from; ``udpout``: send to one address.
-
-    The socket is the loop's own reader: each wake-up drains what is queued (up to
-    ``READS_PER_WAKE`` datagrams) where asyncio's datagram transport takes one datagram per
-    loop cycle; at 250 vehicles the cycles cost more than the datagrams (docs/fly.md, "Fleet
-    scale"). Sends go straight to the socket; one the kernel cannot take now is dropped and
-    counted, as the network would drop it (asyncio would queue it without bound)."""
+    """``udpin``: bind and answer every address heard from; ``udpout``: send to one address."""
 
     def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
         super().__init__(endpoint, on_bytes)
-        self._sock: socket.socket | None = None
+        self._transport: asyncio.DatagramTransport | None = None
+        self._protocol: _Datagrams | None = None
         self._peers: dict[Peer, None] = {}  # insertion-ordered set of addresses heard from
         self._remote = (endpoint.host, endpoint.port)
 
@@ -91,77 +97,52 @@ class UdpTransport(Transport):
         loop = asyncio.get_running_loop()
         ep = self.endpoint
         try:
-            infos = await loop.getaddrinfo(ep.host, ep.port, type=socket.SOCK_DGRAM)
-            family, kind, proto, _, address = infos[0]
-            sock = socket.socket(family, kind, proto)
-            try:
-                sock.setblocking(False)
-                if ep.scheme == "udpin":
-                    sock.bind(address)
-                else:
-                    sock.connect(address)
-            except OSError:
-                sock.close()
-                raise
+            if ep.scheme == "udpin":
+                self._transport, self._protocol = await loop.create_datagram_endpoint(
+                    lambda: _Datagrams(self), local_addr=(ep.host, ep.port)
+                )
+            else:
+                self._transport, self._protocol = await loop.create_datagram_endpoint(
+                    lambda: _Datagrams(self), remote_addr=self._remote
+                )
+                self._peers[self._remote] = None
         except OSError as exc:
             raise UserError(
                 f"cannot open MAVLink endpoint '{ep.text}': {exc.strerror or exc}"
             ) from None
-        self._sock = sock
-        if ep.scheme == "udpout":
-            self._peers[self._remote] = None
-        loop.add_reader(sock.fileno(), self._readable)
 
-    def _readable(self) -> None:
-        sock = self._sock
-        for _ in range(READS_PER_WAKE):
-            if sock is None:  # closed by what the last datagram set off
-                return
-            try:
-                data, addr = sock.recvfrom(65536)
-            except (BlockingIOError, InterruptedError):
-                return
-            except OSError:  # e.g. ICMP port unreachable on udpout
-                self.dropped += 1
-                return
-            peer = self._remote if self.endpoint.scheme == "udpout" else addr[:2]
-            self._peers.setdefault(peer, None)
-            self.on_bytes(data, peer)
-            sock = self._sock
+    def _received(self, data: bytes, addr: tuple[str, int]) -> None:
+        peer = self._remote if self.endpoint.scheme == "udpout" else addr[:2]
+        self._peers.setdefault(peer, None)
+        self.on_bytes(data, peer)
 
     def send(self, data: bytes, peer: Peer | None = None) -> None:
-        sock = self._sock
-        if sock is None:
+        if self._transport is None or self._transport.is_closing():
             self.dropped += 1
             return
         if self.endpoint.scheme == "udpout":
-            targets: list[Peer | None] = [None]
-        else:
-            targets = [peer] if peer is not None else list(self._peers)
-        for addr in targets:
-            try:
-                if addr is None:
-                    sock.send(data)
-                else:
-                    sock.sendto(data, addr)  # type: ignore[arg-type]
-            except OSError:  # full send buffer (BlockingIOError), refused, unreachable
-                self.dropped += 1
+            self._transport.sendto(data)
+            return
+        for addr in [peer] if peer is not None else list(self._peers):
+            self._transport.sendto(data, addr)
 
     def peers(self) -> list[Peer]:
         return list(self._peers)
 
     @property
     def local_address(self) -> tuple[str, int] | None:
-        if self._sock is None:
+        if self._transport is None:
             return None
-        return self._sock.getsockname()[:2]
+        return self._transport.get_extra_info("sockname")[:2]
 
     async def close(self) -> None:
-        """Close now: the port can be bound again at once."""
-        if self._sock is not None:
-            asyncio.get_running_loop().remove_reader(self._sock.fileno())
-            self._sock.close()
-            self._sock = None
+        """Close and wait until the socket is released (the port can be bound again)."""
+        if self._transport is not None:
+            self._transport.close()
+            self._transport = None
+        if self._protocol is not None:
+            await self._protocol.closed
+            self._protocol = None
 
 
 class _StreamPeers:
