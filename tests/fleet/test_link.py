@@ -6,6 +6,7 @@ import asyncio
 import socket
 import time
 
+import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -226,3 +227,16 @@ async def test_frames_nobody_reads_are_skimmed_but_logged_and_bad_ones_still_cou
         if m.get_srcSystem() == 9:
             received.append(m.get_type())
     assert received == ["ATTITUDE", "LOCAL_POSITION_NED"] * 2 + ["ATTITUDE"]
+
+
+async def test_what_arrives_while_the_loop_is_busy_waits_for_it(link):
+    """2,000 datagrams while the loop is blocked: the default receive buffer holds about 250
+    such, so the socket's buffer is raised (the kernel caps it at net.core.rmem_max)."""
+    with open("/proc/sys/net/core/rmem_max") as f:
+        if int(f.read()) < 1 << 20:
+            pytest.skip("net.core.rmem_max below 1 MiB: the kernel caps the buffer")
+    packets = _packets(9, 2000)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for p in packets:  # the loop runs nothing meanwhile: all of them wait in the socket
+            s.sendto(p, link.local_address)
+    assert await _until(lambda: link.stats.packets_in == len(packets), timeout_s=30.0)
