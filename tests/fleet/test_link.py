@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import socket
-import time
 
 import pytest
 from pymavlink import mavutil
@@ -13,6 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl_mock.ports import free_tcp_port
 from swarmctl.fleet import Link, LinkConfig
 from swarmctl.records import TlogWriter
+from tests.fleet.waits import until
 
 
 def _packets(sysid: int, count: int, compid: int = 1) -> list[bytes]:
@@ -22,15 +22,6 @@ def _packets(sysid: int, count: int, compid: int = 1) -> list[bytes]:
         out.append(mav.local_position_ned_encode(i, float(i), 0, 0, 0, 0, 0).pack(mav))
         mav.seq = (mav.seq + 1) % 256
     return out
-
-
-async def _until(predicate, timeout_s: float = 2.0) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        await asyncio.sleep(0.005)
-    return True
 
 
 def _collect(link: Link, sysid: int) -> list:
@@ -49,7 +40,7 @@ async def test_packets_split_and_joined_across_datagrams_are_framed(link):
         s.sendto(split[:7], link.local_address)  # header cut mid-way
         s.sendto(split[7:30], link.local_address)
         s.sendto(split[30:], link.local_address)
-        assert await _until(lambda: len(got) == 5)
+        assert await until(lambda: len(got) == 5)
     assert [m.time_boot_ms for m in got] == [0, 1, 2, 3, 4]
     assert link.stats.bad_packets == 0
 
@@ -63,7 +54,7 @@ async def test_junk_and_crc_errors_are_counted_and_skipped(link):
         s.sendto(b"hello, not mavlink", link.local_address)
         s.sendto(bytes(corrupt), link.local_address)
         s.sendto(good[0] + b"\x00\x01junk" + good[2], link.local_address)
-        assert await _until(lambda: len(got) == 2)
+        assert await until(lambda: len(got) == 2)
     await asyncio.sleep(0.05)
     assert [m.time_boot_ms for m in got] == [0, 2]
     assert link.stats.bad_packets >= 3
@@ -77,7 +68,7 @@ async def test_one_udp_port_demultiplexes_systems_from_several_peers(link):
         for sysid in (1, 2, 3):
             for pkt in _packets(sysid, 4, compid=1) + _packets(sysid, 2, compid=191):
                 socks[sysid % 2].sendto(pkt, link.local_address)
-        assert await _until(lambda: all(len(g) == 6 for g in got.values()))
+        assert await until(lambda: all(len(g) == 6 for g in got.values()))
         for sysid, msgs in got.items():
             assert {m.get_srcSystem() for m in msgs} == {sysid}
             assert {m.get_srcComponent() for m in msgs} == {1, 191}
@@ -136,7 +127,7 @@ async def test_tlog_records_every_packet_in_and_out(tmp_path):
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
             for pkt in _packets(9, 10):
                 s.sendto(pkt, link.local_address)
-            assert await _until(lambda: len(got) == 10)
+            assert await until(lambda: len(got) == 10)
             for i in range(3):
                 link.send(link.mav.command_long_encode(9, 1, 400, i, 1, 0, 0, 0, 0, 0, 0), 9)
     tlog.close()
@@ -166,7 +157,7 @@ async def test_tcp_server_frames_a_byte_stream_from_several_clients():
             for i in range(0, len(stream), 3):  # three bytes at a time
                 writer.write(stream[i : i + 3])
                 await writer.drain()
-        assert await _until(lambda: len(got[1]) == 5 and len(got[2]) == 5)
+        assert await until(lambda: len(got[1]) == 5 and len(got[2]) == 5)
         for w in writers:
             w.close()
     assert link.stats.bad_packets == 0
@@ -192,8 +183,8 @@ async def test_tcp_client_retries_until_the_server_appears():
         server = await asyncio.start_server(serve, "127.0.0.1", port)
         async with server:
             # >= 3: once the server hangs up the client reconnects at once and hears them again
-            assert await _until(lambda: len(got) >= 3, 5.0)
-            assert await _until(lambda: len(heard) > 0, 5.0)
+            assert await until(lambda: len(got) >= 3, 5.0)
+            assert await until(lambda: len(heard) > 0, 5.0)
     assert [m.time_boot_ms for m in got[:3]] == [0, 1, 2]
     assert heard[0].get_type() == "HEARTBEAT" and heard[0].get_srcSystem() == 255
 
@@ -213,12 +204,12 @@ async def test_frames_nobody_reads_are_skimmed_but_logged_and_bad_ones_still_cou
             # alone in a datagram (the skim fast path) and inside one (the parser's path)
             for datagram in (attitude, position, attitude + position, bytes(bad_crc)):
                 s.sendto(datagram, link.local_address)
-            assert await _until(lambda: len(got) == 2 and link.stats.bad_packets == 1)
+            assert await until(lambda: len(got) == 2 and link.stats.bad_packets == 1)
             assert [m.get_type() for m in got] == ["LOCAL_POSITION_NED"] * 2
             assert link.stats.skimmed == 2 and link.stats.packets_in == 4
             link.add_observer(got.append)  # names no types: everything is decoded again
             s.sendto(attitude, link.local_address)
-            assert await _until(lambda: any(m.get_type() == "ATTITUDE" for m in got))
+            assert await until(lambda: any(m.get_type() == "ATTITUDE" for m in got))
             assert link.stats.skimmed == 2
     tlog.close()
     log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
@@ -239,4 +230,4 @@ async def test_what_arrives_while_the_loop_is_busy_waits_for_it(link):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         for p in packets:  # the loop runs nothing meanwhile: all of them wait in the socket
             s.sendto(p, link.local_address)
-    assert await _until(lambda: link.stats.packets_in == len(packets), timeout_s=30.0)
+    assert await until(lambda: link.stats.packets_in == len(packets), timeout_s=30.0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import socket
 import threading
 import time
@@ -11,16 +12,7 @@ import pytest
 
 from swarmctl.fleet import Vehicle, VehicleConfig
 from tests.fleet.peer import PeerAutopilot, PeerConfig
-
-
-async def _until(predicate, timeout_s: float) -> bool:
-    """Poll ``predicate`` until it holds, at most ``timeout_s`` (a bound, not a margin)."""
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        await asyncio.sleep(0.01)
-    return True
+from tests.fleet.waits import until
 
 
 async def test_link_loss_and_regain_are_reported(link):
@@ -33,33 +25,41 @@ async def test_link_loss_and_regain_are_reported(link):
             assert v.link_ok and changes == []  # connecting is not a regain
             peer.silent = True
             silent_at = time.monotonic()
-            assert await _until(lambda: not v.link_ok, 10.0)
+            assert await until(lambda: not v.link_ok, 10.0)
             assert [ok for ok, _ in changes] == [False]
             # never before the timeout, counted from the last message (up to one telemetry
             # period, 1/20 s, before the silence); a loaded machine may only make it later
             assert changes[0][1] - silent_at >= 0.3 - 1 / 20
             peer.silent = False
-            assert await _until(lambda: v.link_ok, 10.0)
+            assert await until(lambda: v.link_ok, 10.0)
             assert [ok for ok, _ in changes] == [False, True]
 
 
-async def test_telemetry_without_heartbeats_keeps_the_link(link):
-    """PX4 SIH on a loaded machine paused its heartbeats past the threshold while its
-    telemetry went on: the link is what is heard, not only the heartbeat."""
-    changes = []
+@contextlib.asynccontextmanager
+async def _watched(link):
+    """A peer beating at 20 Hz and its connected vehicle (link timeout 1 s), with the link
+    changes it reports."""
+    changes: list[bool] = []
     cfg = VehicleConfig(link_timeout_s=1.0, link_check_interval_s=0.02)
     async with PeerAutopilot(link.local_address, PeerConfig(heartbeat_hz=20)) as peer:
         async with Vehicle(link, 1, config=cfg) as v:
             v.on_link_change = changes.append
             await v.wait_connected(2.0)
-            peer.heartbeats_silent = True
-            heard = v.last_heard_s
-            await asyncio.sleep(2.5)  # 2.5 link timeouts without a heartbeat
-            assert v.last_heard_s > heard  # telemetry was heard meanwhile
-            assert v.link_ok and changes == []
-            peer.silent = True  # and silence of everything still loses it
-            assert await _until(lambda: not v.link_ok, 10.0)
-            assert changes == [False]
+            yield peer, v, changes
+
+
+async def test_telemetry_without_heartbeats_keeps_the_link(link):
+    """PX4 SIH on a loaded machine paused its heartbeats past the threshold while its
+    telemetry went on: the link is what is heard, not only the heartbeat."""
+    async with _watched(link) as (peer, v, changes):
+        peer.heartbeats_silent = True
+        heard = v.last_heard_s
+        await asyncio.sleep(2.5)  # 2.5 link timeouts without a heartbeat
+        assert v.last_heard_s > heard  # telemetry was heard meanwhile
+        assert v.link_ok and changes == []
+        peer.silent = True  # and silence of everything still loses it
+        assert await until(lambda: not v.link_ok, 10.0)
+        assert changes == [False]
 
 
 async def test_a_stall_of_the_controller_loop_loses_no_link(link):
@@ -67,38 +67,33 @@ async def test_a_stall_of_the_controller_loop_loses_no_link(link):
     kept sending (from a thread, on the autopilot's socket): its datagrams wait in the
     socket, the first read after the stall is a message nobody decodes, and the link check
     must not call the link lost while they wait unread."""
-    changes = []
-    cfg = VehicleConfig(link_timeout_s=1.0, link_check_interval_s=0.02)
-    async with PeerAutopilot(link.local_address, PeerConfig(heartbeat_hz=20)) as peer:
-        async with Vehicle(link, 1, config=cfg) as v:
-            v.on_link_change = changes.append
-            await v.wait_connected(2.0)
-            # a duplicate of the autopilot's socket: the same address, usable from a thread
-            own = peer.transport.get_extra_info("socket")
-            sock = socket.fromfd(own.fileno(), own.family, own.type)
-            skimmed = peer.mav.attitude_encode(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).pack(peer.mav)
-            heartbeat = peer.mav.heartbeat_encode(2, 12, 1, 0, 4).pack(peer.mav)
-            stop = threading.Event()
+    async with _watched(link) as (peer, v, changes):
+        # a duplicate of the autopilot's socket: the same address, usable from a thread
+        own = peer.transport.get_extra_info("socket")
+        sock = socket.fromfd(own.fileno(), own.family, own.type)
+        skimmed = peer.mav.attitude_encode(0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).pack(peer.mav)
+        heartbeat = peer.mav.heartbeat_encode(2, 12, 1, 0, 4).pack(peer.mav)
+        stop = threading.Event()
 
-            def keep_sending() -> None:
-                for _ in range(200):  # bounded: 10 s at most
-                    for frame in (skimmed, skimmed, heartbeat):
-                        sock.sendto(frame, link.local_address)
-                    if stop.wait(0.05):
-                        return
+        def keep_sending() -> None:
+            for _ in range(200):  # bounded: 10 s at most
+                for frame in (skimmed, skimmed, heartbeat):
+                    sock.sendto(frame, link.local_address)
+                if stop.wait(0.05):
+                    return
 
-            peer.silent = True  # from now on only the thread sends: its frames come first
-            await asyncio.sleep(0.05)  # what the peer sent before is read
-            sender = threading.Thread(target=keep_sending)
-            sender.start()
-            try:
-                time.sleep(1.5)  # the stall: nothing in this loop runs (bound: 2 timeouts)
-                await asyncio.sleep(0.3)
-            finally:
-                stop.set()
-                sender.join()
-                sock.close()
-            assert changes == [] and v.link_ok
+        peer.silent = True  # from now on only the thread sends: its frames come first
+        await asyncio.sleep(0.05)  # what the peer sent before is read
+        sender = threading.Thread(target=keep_sending)
+        sender.start()
+        try:
+            time.sleep(1.5)  # the stall: nothing in this loop runs (bound: 2 timeouts)
+            await asyncio.sleep(0.3)
+        finally:
+            stop.set()
+            sender.join()
+            sock.close()
+        assert changes == [] and v.link_ok
 
 
 async def test_state_comes_from_the_autopilot_and_listeners_see_the_companion(link):
