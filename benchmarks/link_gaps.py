@@ -17,10 +17,12 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
-from pymavlink import mavutil
+from swarmctl.debrief.flightlog import decode_records
+from swarmctl.records import read_tlog
 
 #: the ground station's own system id: its setpoints are in the record too
 GCS_SYSID = 255
+MAVLINK2 = 0xFD
 #: wall seconds over which the vehicle clock's rate is measured
 RATE_WINDOW_S = 2.0
 
@@ -36,33 +38,35 @@ class Silences:
 
 
 def silences(tlog: Path) -> Silences:
-    """Read ``tlog`` (the autopilot component 1 of every system but the ground station)."""
+    """Read ``tlog`` as the debrief does (``swarmctl.records.read_tlog``: garbage skipped, a
+    cut-off tail tolerated): the autopilot component 1 of every system but the ground station."""
     last: dict[tuple[int, str], float] = {}
     gaps: dict[int, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     rates: dict[int, list[float]] = defaultdict(list)
     window: dict[int, tuple[float, float]] = {}  # wall, vehicle time at its start
     seq: dict[int, int] = {}
     missing: dict[int, int] = defaultdict(int)
-    log = mavutil.mavlink_connection(str(tlog))
-    while (msg := log.recv_match()) is not None:
-        sysid = msg.get_srcSystem()
-        if sysid in (0, GCS_SYSID) or msg.get_srcComponent() != 1:
+    packets, _ = decode_records(read_tlog(tlog).records)
+    for p in packets:
+        msg, sysid, wall = p.msg, p.sysid, p.t_unix_s
+        if msg is None or sysid in (0, GCS_SYSID) or p.compid != 1:
             continue
-        if sysid in seq:
-            missing[sysid] += (msg.get_seq() - seq[sysid] - 1) % 256
-        seq[sysid] = msg.get_seq()
-        if msg.get_type() == "LOCAL_POSITION_NED":
-            wall, boot = msg._timestamp, msg.time_boot_ms / 1000.0
+        number = p.raw[4] if p.raw[0] == MAVLINK2 else p.raw[2]  # from the header: pymavlink
+        if sysid in seq:  # gives a message id it does not know sequence 0
+            missing[sysid] += (number - seq[sysid] - 1) % 256
+        seq[sysid] = number
+        kind = msg.get_type()
+        if kind == "LOCAL_POSITION_NED":
+            boot = msg.time_boot_ms / 1000.0
             start = window.setdefault(sysid, (wall, boot))
             if wall - start[0] >= RATE_WINDOW_S:
                 rates[sysid].append((boot - start[1]) / (wall - start[0]))
                 window[sysid] = (wall, boot)
-        kinds = ["any"] + [k for k in ("HEARTBEAT", "LOCAL_POSITION_NED") if k == msg.get_type()]
-        for kind in kinds:
-            then = last.get((sysid, kind))
+        for key in ("any", kind) if kind in ("HEARTBEAT", "LOCAL_POSITION_NED") else ("any",):
+            then = last.get((sysid, key))
             if then is not None:
-                gaps[sysid][kind].append(msg._timestamp - then)
-            last[(sysid, kind)] = msg._timestamp
+                gaps[sysid][key].append(wall - then)
+            last[(sysid, key)] = wall
     return Silences(gaps, rates, missing)
 
 

@@ -1,13 +1,13 @@
-"""``benchmarks/link_gaps.py`` reads the silences and the clock rate a flight record holds."""
+"""``benchmarks/link_gaps.py`` reads the silences, the clock rate and the missing messages a
+flight record holds."""
 
 from __future__ import annotations
-
-import struct
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from benchmarks.link_gaps import silences
+from swarmctl.records import TlogWriter
 
 
 def _pack(mav: mavlink.MAVLink, msg: mavlink.MAVLink_message) -> bytes:
@@ -18,10 +18,9 @@ def _pack(mav: mavlink.MAVLink, msg: mavlink.MAVLink_message) -> bytes:
 
 
 def _record(path, frames: list[tuple[float, bytes]]) -> None:
-    """A tlog as the recorder writes it: a big-endian microsecond stamp before each frame."""
-    with path.open("wb") as f:
+    with TlogWriter(path) as tlog:
         for wall, frame in frames:
-            f.write(struct.pack(">Q", int(wall * 1e6)) + frame)
+            tlog.write(frame, wall)
 
 
 def test_the_longest_heartbeat_gap_the_position_gap_and_the_clock_rate(tmp_path):
