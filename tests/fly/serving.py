@@ -1,15 +1,39 @@
-"""Waiting for a ``python -m sitl_mock`` subprocess to serve before a short connect wait."""
+"""A ``python -m sitl_mock`` subprocess for the flights against external vehicles: started,
+waited for (before a short connect wait) and stopped."""
 
 from __future__ import annotations
 
 import subprocess
+import sys
 import threading
+from pathlib import Path
+
+
+def start_mock(mission: Path, *args: str) -> subprocess.Popen:
+    """``sitl_mock`` flying ``mission``'s fleet at speedup 10, with ``args`` added; its
+    ``sysid`` lines on ``stdout`` (``wait_serving``), its errors on ``stderr``."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "sitl_mock", "--mission", str(mission), "--speedup", "10", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def stop_mock(proc: subprocess.Popen) -> None:
+    """Terminate, then kill what does not stop within 10 s."""
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(5)
 
 
 def wait_serving(proc: subprocess.Popen, count: int, timeout_s: float = 60.0) -> None:
     """Until the mock has printed one ``sysid`` line per vehicle (its sockets are up): on a
     loaded machine its start-up alone can outlast the controller's short connect wait.
-    ``proc`` was started with ``stdout=subprocess.PIPE, text=True``."""
+    ``proc`` is from ``start_mock``."""
     lines: list[str] = []
 
     def read() -> None:

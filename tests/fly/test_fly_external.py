@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 import threading
 import time
 
@@ -17,27 +15,9 @@ from pymavlink import mavutil
 
 from sitl_mock.ports import free_udp_port_block, free_udp_ports
 from swarmctl.cli import main
-from tests.fly.serving import wait_serving
+from tests.fly.serving import start_mock, stop_mock, wait_serving
 
 QUICK_FLEET = "  - {{id: uav1, start: [1, 1], {a}}}\n  - {{id: uav2, start: [10, 1], {b}}}\n"
-
-
-def _mock(mission, *args):
-    return subprocess.Popen(
-        [sys.executable, "-m", "sitl_mock", "--mission", str(mission), "--speedup", "10", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def _stop(proc):
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(5)
 
 
 def per_vehicle_missions(quickstart_copy):
@@ -66,13 +46,13 @@ def _fly_ok(mission, tmp_path):
 
 
 @pytest.mark.slow
-def test_fly_per_vehicle_ports_of_a_separate_mock(quickstart_copy, tmp_path):
+def test_fly_per_vehicle_ports_of_a_separatestart_mock(quickstart_copy, tmp_path):
     plain, mission, base = per_vehicle_missions(quickstart_copy)
-    proc = _mock(plain, "--count", "2", "--base-port", str(base))
+    proc = start_mock(plain, "--count", "2", "--base-port", str(base))
     try:
         report = _fly_ok(mission, tmp_path)
     finally:
-        _stop(proc)
+        stop_mock(proc)
     assert [u["endpoint"] for u in report["uavs"]] == [
         f"udpin:127.0.0.1:{base}",
         f"udpin:127.0.0.1:{base + 1}",
@@ -86,11 +66,11 @@ def test_fly_one_shared_network_told_apart_by_sysid(quickstart_copy, tmp_path):
     mission = quickstart_copy(
         QUICK_FLEET.format(a="sysid: 2", b="sysid: 1"), extra=f"network: 'udpin:127.0.0.1:{port}'\n"
     )
-    proc = _mock(plain, "--count", "2", "--network", f"udp:127.0.0.1:{port}")
+    proc = start_mock(plain, "--count", "2", "--network", f"udp:127.0.0.1:{port}")
     try:
         report = _fly_ok(mission, tmp_path)
     finally:
-        _stop(proc)
+        stop_mock(proc)
     assert [u["sysid"] for u in report["uavs"]] == [2, 1]
 
 
@@ -137,14 +117,14 @@ def test_a_fleet_larger_than_the_vehicles_found_is_refused(quickstart_copy, tmp_
     # the mock flies the fleet of the mission it is given: one vehicle
     single = quickstart_copy("  - {id: uav1, start: [1, 1]}\n", name="single")
     mission = quickstart_copy(extra=f"network: 'udpin:127.0.0.1:{port}'\n")
-    proc = _mock(single, "--network", f"udp:127.0.0.1:{port}")
+    proc = start_mock(single, "--network", f"udp:127.0.0.1:{port}")
     try:
         wait_serving(proc, 1)
         code = main(
             ["fly", str(mission), "--logs", str(tmp_path / "l"), "--connect-timeout-s", "3"]
         )
     finally:
-        _stop(proc)
+        stop_mock(proc)
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "expects 2 vehicle(s)" in err[0] and "found 1" in err[0]

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -13,7 +11,7 @@ import pytest
 from sitl_mock.ports import free_udp_port_block
 from swarmctl.cli import main
 from swarmctl.records import read_tlog
-from tests.fly.serving import wait_serving
+from tests.fly.serving import start_mock, stop_mock, wait_serving
 
 MAGIC_V2 = 0xFD
 SIGNED = 0x01  # MAVLink 2 incompat flag: the packet carries a signature
@@ -52,25 +50,14 @@ def test_fly_refuses_vehicles_signing_with_another_key(quickstart_copy, tmp_path
     mission = _signed_mission(quickstart_copy, tmp_path, fleet, name="ext")
     plain = quickstart_copy(name="plain")  # the mock's own mission: no endpoints, no key
     (tmp_path / "other.key").write_text("cd" * 32)
-    mock = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "sitl_mock",
-            "--mission",
-            str(plain),
-            "--speedup",
-            "10",
-            "--base-port",
-            str(base),
-            "--count",
-            "2",
-            "--signing-key-file",
-            str(tmp_path / "other.key"),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
+    mock = start_mock(
+        plain,
+        "--base-port",
+        str(base),
+        "--count",
+        "2",
+        "--signing-key-file",
+        str(tmp_path / "other.key"),
     )
     try:
         wait_serving(mock, 2)
@@ -86,8 +73,7 @@ def test_fly_refuses_vehicles_signing_with_another_key(quickstart_copy, tmp_path
             ]
         )
     finally:
-        mock.terminate()
-        mock.wait(10)
+        stop_mock(mock)
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err

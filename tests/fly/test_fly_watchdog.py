@@ -13,7 +13,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from swarmctl.flight.joint_step import JointSteps
 from swarmctl.records import read_events, read_tlog
 from tests.fly.conftest import fly_quickstart
-from tests.fly.test_fly_external import _fly_ok, _mock, _stop, per_vehicle_missions
+from tests.fly.serving import start_mock, stop_mock
+from tests.fly.test_fly_external import _fly_ok, per_vehicle_missions
 
 STALL_S = 2.0
 
@@ -58,11 +59,11 @@ def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_co
     simulated does the same to the wall clock. Mode changes then take up to a second to show,
     and the setpoint stream must stay fed through them (takeoff to OFFBOARD, LAND)."""
     plain, mission, base = per_vehicle_missions(quickstart_copy)
-    proc = _mock(plain, "--count", "2", "--base-port", str(base), "--heartbeat-hz", "0.1")
+    proc = start_mock(plain, "--count", "2", "--base-port", str(base), "--heartbeat-hz", "0.1")
     try:
         report = _fly_ok(mission, tmp_path)
     finally:
-        _stop(proc)
+        stop_mock(proc)
     (flight,) = list((tmp_path / "logs").iterdir())
     # no lapse of our stream: the watchdog never fired (at speedup 10 the mock's own 1 s
     # offboard-loss timeout is 0.1 s of wall time, which a loaded machine can trip; that is

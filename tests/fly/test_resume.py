@@ -14,20 +14,21 @@ from swarmctl.cli import main
 from swarmctl.drill.kill import kill_mid_search
 from swarmctl.flight.resume import close_cut_line
 from swarmctl.records import EventLog, read_events
-from tests.fly.test_fly_external import _mock, _stop, per_vehicle_missions
+from tests.fly.serving import start_mock, stop_mock
+from tests.fly.test_fly_external import per_vehicle_missions
 
 
 @pytest.mark.slow
 def test_a_killed_controller_is_resumed_and_finishes_the_mission(quickstart_copy, tmp_path, capsys):
     plain, mission, base = per_vehicle_missions(quickstart_copy)
-    mock = _mock(plain, "--count", "2", "--base-port", str(base))
+    mock = start_mock(plain, "--count", "2", "--base-port", str(base))
     try:
         folder = kill_mid_search(mission, tmp_path / "logs", speedup=10)
         before = read_events(folder / "events.jsonl").events
         assert not any(e["type"] == "mission_end" for e in before)
         code = main(["fly", "--resume", str(folder), "--no-live"])
     finally:
-        _stop(mock)
+        stop_mock(mock)
     assert code == 0
     assert [p.name for p in (tmp_path / "logs").iterdir()] == [folder.name]  # same folder
     events = read_events(folder / "events.jsonl").events
@@ -80,7 +81,7 @@ def _land_and_wait_disarmed(port: int) -> None:
 @pytest.mark.slow
 def test_vehicles_landed_meanwhile_take_off_again_on_resume(quickstart_copy, tmp_path):
     plain, mission, base = per_vehicle_missions(quickstart_copy)
-    mock = _mock(plain, "--count", "2", "--base-port", str(base))
+    mock = start_mock(plain, "--count", "2", "--base-port", str(base))
     try:
         folder = kill_mid_search(mission, tmp_path / "logs", speedup=10)
         for port in (base, base + 1):
@@ -88,7 +89,7 @@ def test_vehicles_landed_meanwhile_take_off_again_on_resume(quickstart_copy, tmp
         before = len(read_events(folder / "events.jsonl").events)
         code = main(["fly", "--resume", str(folder), "--no-live"])
     finally:
-        _stop(mock)
+        stop_mock(mock)
     assert code == 0
     after = read_events(folder / "events.jsonl").events[before:]
     (resumed,) = [e for e in after if e["type"] == "resumed"]
