@@ -65,7 +65,9 @@ class LoopTiming:
             setpoints leave and positions arrive only costs CPU (250 UAVs at speedup 1).
         watchdog_s: setpoint stream deadline each feed grants.
         step_timeout_s: longest a joint step may take before a UAV counts as stuck.
-        perception_timeout_s: longest wait for the first scan after arrival.
+        perception_timeout_s: longest wait for the first scan after arrival. These two are
+            read on each vehicle's own clock, as this many seconds x the speedup
+            (``flight/joint_step.py`` ``_StepClock``).
         setpoint_rate_hz: wall rate of the setpoint streams (mission rate x speedup).
         link_timeout_s: link-loss threshold: nothing heard for 3 s of vehicle time.
         setup_timeout_s: longest any preflight stage (ready, arm, takeoff) may take.
