@@ -25,6 +25,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from swarmctl.drill.kill import stop_process
 from swarmctl.fleet import Fleet, FleetConfig, Link, VehicleSpec
 from swarmctl.fleet.link import SkimParser
 from swarmctl.records import TlogWriter, read_tlog
@@ -106,8 +107,7 @@ async def measure(n: int, window_s: float, rounds: int, tlog_path: Path) -> dict
             }
     finally:
         tlog.close()
-        mock.terminate()
-        mock.wait(timeout=10)
+        stop_process(mock)
 
 
 def _source(packet: bytes) -> int:

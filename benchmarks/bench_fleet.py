@@ -46,6 +46,7 @@ os.environ.setdefault("SITL_MOCK_PORT_RANGE", "20000-32000")
 import numpy as np
 
 from sitl_mock.ports import free_udp_port, free_udp_port_block
+from swarmctl.drill.kill import stop_process
 from swarmctl.flight import FlyOptions, fly
 from swarmctl.records import read_events, read_tlog
 from swarmctl.world import save_movingai
@@ -309,19 +310,10 @@ def run_mavsdk(n: int, window_s: float, limit_s: float) -> tuple[str, bool]:
         except subprocess.TimeoutExpired:
             return "timed out", False
         finally:
-            stop(mock)
+            stop_process(mock)
     line = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else "(no output)"
     ok = f"still_offboard={n} " in line
     return f"{line} exit={proc.returncode}", ok
-
-
-def stop(proc: subprocess.Popen[bytes]) -> None:
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(5)
 
 
 def run_size(n: int, topology: str, window_s: float) -> float:
@@ -342,7 +334,7 @@ def run_size(n: int, topology: str, window_s: float) -> float:
             ours = run_controller(with_endpoints(mission, n, *flown), n, window_s, folder / "logs")
             mock_pct = 100 * (process_cpu_s(mock.pid) - mock_cpu0) / (time.monotonic() - mock_w0)
         finally:
-            stop(mock)
+            stop_process(mock)
     print(
         f"N={n:3d} {topology:6s} exit {ours['exit']} | controller {ours['cpu_pct']:.1f} % "
         f"= {ours['cpu_pct_per_uav']:.3f} %/UAV, RSS {ours['rss_mib']:.0f} MiB = "

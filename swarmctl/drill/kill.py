@@ -54,7 +54,7 @@ def mock_process(mission: Path, count: int, base_port: int, speedup: float) -> I
     try:
         yield
     finally:
-        _stop(proc)
+        stop_process(proc)
 
 
 def wait_mid_search(logs: Path, proc: subprocess.Popen[bytes], steps: int) -> Path:
@@ -89,13 +89,15 @@ def kill_mid_search(mission: Path, logs: Path, speedup: float, steps: int = 2) -
         folder = wait_mid_search(logs, proc, steps)
         os.kill(proc.pid, signal.SIGKILL)
     finally:
-        _stop(proc)
+        stop_process(proc)
     if proc.returncode != -signal.SIGKILL:
         raise UserError(f"the controller ended by itself (exit {proc.returncode}) before the kill")
     return folder
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
+def stop_process(proc: subprocess.Popen) -> None:
+    """Terminate ``proc`` if it still runs, and kill it if it has not ended ``STOP_WAIT_S``
+    later: a test, drill or benchmark never leaves its mock or controller behind."""
     if proc.poll() is None:
         proc.terminate()
     try:

@@ -1,5 +1,5 @@
-"""A ``python -m sitl_mock`` subprocess for the flights against external vehicles: started,
-waited for (before a short connect wait) and stopped."""
+"""A ``python -m sitl_mock`` subprocess for the flights against external vehicles: started, and
+waited for before a short connect wait; ``swarmctl.drill.kill.stop_process`` stops it."""
 
 from __future__ import annotations
 
@@ -18,16 +18,6 @@ def start_mock(mission: Path, *args: str) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
     )
-
-
-def stop_mock(proc: subprocess.Popen) -> None:
-    """Terminate, then kill what does not stop within 10 s."""
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(5)
 
 
 def wait_serving(proc: subprocess.Popen, count: int, timeout_s: float = 60.0) -> None:

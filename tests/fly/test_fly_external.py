@@ -15,7 +15,8 @@ from pymavlink import mavutil
 
 from sitl_mock.ports import free_udp_port_block, free_udp_ports
 from swarmctl.cli import main
-from tests.fly.serving import start_mock, stop_mock, wait_serving
+from swarmctl.drill.kill import stop_process
+from tests.fly.serving import start_mock, wait_serving
 
 QUICK_FLEET = "  - {{id: uav1, start: [1, 1], {a}}}\n  - {{id: uav2, start: [10, 1], {b}}}\n"
 
@@ -52,7 +53,7 @@ def test_fly_per_vehicle_ports_of_a_separatestart_mock(quickstart_copy, tmp_path
     try:
         report = _fly_ok(mission, tmp_path)
     finally:
-        stop_mock(proc)
+        stop_process(proc)
     assert [u["endpoint"] for u in report["uavs"]] == [
         f"udpin:127.0.0.1:{base}",
         f"udpin:127.0.0.1:{base + 1}",
@@ -70,7 +71,7 @@ def test_fly_one_shared_network_told_apart_by_sysid(quickstart_copy, tmp_path):
     try:
         report = _fly_ok(mission, tmp_path)
     finally:
-        stop_mock(proc)
+        stop_process(proc)
     assert [u["sysid"] for u in report["uavs"]] == [2, 1]
 
 
@@ -124,7 +125,7 @@ def test_a_fleet_larger_than_the_vehicles_found_is_refused(quickstart_copy, tmp_
             ["fly", str(mission), "--logs", str(tmp_path / "l"), "--connect-timeout-s", "3"]
         )
     finally:
-        stop_mock(proc)
+        stop_process(proc)
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "expects 2 vehicle(s)" in err[0] and "found 1" in err[0]

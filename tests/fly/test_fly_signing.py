@@ -10,8 +10,9 @@ import pytest
 
 from sitl_mock.ports import free_udp_port_block
 from swarmctl.cli import main
+from swarmctl.drill.kill import stop_process
 from swarmctl.records import read_tlog
-from tests.fly.serving import start_mock, stop_mock, wait_serving
+from tests.fly.serving import start_mock, wait_serving
 
 MAGIC_V2 = 0xFD
 SIGNED = 0x01  # MAVLink 2 incompat flag: the packet carries a signature
@@ -73,7 +74,7 @@ def test_fly_refuses_vehicles_signing_with_another_key(quickstart_copy, tmp_path
             ]
         )
     finally:
-        stop_mock(mock)
+        stop_process(mock)
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err

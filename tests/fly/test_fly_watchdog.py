@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from swarmctl.drill.kill import stop_process
 from swarmctl.flight.joint_step import JointSteps
 from swarmctl.records import read_events, read_tlog
 from tests.fly.conftest import fly_quickstart
-from tests.fly.serving import start_mock, stop_mock
+from tests.fly.serving import start_mock
 from tests.fly.test_fly_external import _fly_ok, per_vehicle_missions
 
 STALL_S = 2.0
@@ -63,7 +64,7 @@ def test_a_real_rate_heartbeat_trips_no_watchdog_in_a_whole_flight(quickstart_co
     try:
         report = _fly_ok(mission, tmp_path)
     finally:
-        stop_mock(proc)
+        stop_process(proc)
     (flight,) = list((tmp_path / "logs").iterdir())
     # no lapse of our stream: the watchdog never fired (at speedup 10 the mock's own 1 s
     # offboard-loss timeout is 0.1 s of wall time, which a loaded machine can trip; that is

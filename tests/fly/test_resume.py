@@ -11,10 +11,10 @@ import pytest
 from pymavlink import mavutil
 
 from swarmctl.cli import main
-from swarmctl.drill.kill import kill_mid_search
+from swarmctl.drill.kill import kill_mid_search, stop_process
 from swarmctl.flight.resume import close_cut_line
 from swarmctl.records import EventLog, read_events
-from tests.fly.serving import start_mock, stop_mock
+from tests.fly.serving import start_mock
 from tests.fly.test_fly_external import per_vehicle_missions
 
 
@@ -28,7 +28,7 @@ def test_a_killed_controller_is_resumed_and_finishes_the_mission(quickstart_copy
         assert not any(e["type"] == "mission_end" for e in before)
         code = main(["fly", "--resume", str(folder), "--no-live"])
     finally:
-        stop_mock(mock)
+        stop_process(mock)
     assert code == 0
     assert [p.name for p in (tmp_path / "logs").iterdir()] == [folder.name]  # same folder
     events = read_events(folder / "events.jsonl").events
@@ -89,7 +89,7 @@ def test_vehicles_landed_meanwhile_take_off_again_on_resume(quickstart_copy, tmp
         before = len(read_events(folder / "events.jsonl").events)
         code = main(["fly", "--resume", str(folder), "--no-live"])
     finally:
-        stop_mock(mock)
+        stop_process(mock)
     assert code == 0
     after = read_events(folder / "events.jsonl").events[before:]
     (resumed,) = [e for e in after if e["type"] == "resumed"]
