@@ -79,29 +79,24 @@ class Transport:
         raise NotImplementedError
 
 
-class _Datagrams(asyncio.DatagramProtocol):
-    def __init__(self, owner: UdpTransport) -> None:
-        self.owner = owner
-        self.closed: asyncio.Future[None] = asyncio.get_running_loop().create_future()
-
-    def connection_lost(self, exc: Exception | None) -> None:
-        if not self.closed.done():
-            self.closed.set_result(None)
-
-    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
-        self.owner._received(data, addr)
-
-    def error_received(self, exc: Exception) -> None:  # e.g. ICMP port unreachable on udpout
-        self.owner.dropped += 1
+#: datagrams read per wake-up of the loop at most, so one busy socket cannot starve the others
+READS_PER_WAKE = 64
 
 
 class UdpTransport(Transport):
-    """``udpin``: bind and answer every address heard from; ``udpout``: send to one address."""
+    """``udpin``: bind and answer every address heard from; ``udpout``: send to one address.
+
+    The socket is the loop's own reader, and each wake-up drains what is queued (up to
+    ``READS_PER_WAKE`` datagrams): asyncio's datagram transport takes one datagram per cycle of
+    the loop (a poll of every socket, the timers), which cost 4x the CPU per datagram of
+    draining (``benchmarks/bench_udp_read.py``: 20.6 against 5.2 us) and 12 % of the
+    controller's CPU on one shared network of 250 vehicles (docs/fly.md, "Fleet scale").
+    Sends go straight to the socket; one the kernel cannot take now is dropped and counted, as
+    a network would drop it, where asyncio would queue it unbounded."""
 
     def __init__(self, endpoint: Endpoint, on_bytes: OnBytes) -> None:
         super().__init__(endpoint, on_bytes)
-        self._transport: asyncio.DatagramTransport | None = None
-        self._protocol: _Datagrams | None = None
+        self._sock: socket.socket | None = None
         self._peers: dict[Peer, None] = {}  # insertion-ordered set of addresses heard from
         self._remote = (endpoint.host, endpoint.port)
 
@@ -109,15 +104,19 @@ class UdpTransport(Transport):
         loop = asyncio.get_running_loop()
         ep = self.endpoint
         try:
-            if ep.scheme == "udpin":
-                self._transport, self._protocol = await loop.create_datagram_endpoint(
-                    lambda: _Datagrams(self), local_addr=(ep.host, ep.port)
-                )
-            else:
-                self._transport, self._protocol = await loop.create_datagram_endpoint(
-                    lambda: _Datagrams(self), remote_addr=self._remote
-                )
-                self._peers[self._remote] = None
+            family, kind, proto, _, address = (
+                await loop.getaddrinfo(ep.host, ep.port, type=socket.SOCK_DGRAM)
+            )[0]
+            sock = socket.socket(family, kind, proto)
+            try:
+                sock.setblocking(False)
+                if ep.scheme == "udpin":
+                    sock.bind(address)
+                else:
+                    sock.connect(address)
+            except OSError:
+                sock.close()
+                raise
         except OSError as exc:
             raise UserError(
                 f"cannot open MAVLink endpoint '{ep.text}': {exc.strerror or exc}"
@@ -126,50 +125,69 @@ class UdpTransport(Transport):
         # 256 datagrams of 60 bytes (tests/fleet/test_link.py), a stall of a fraction of a
         # second for a vehicle streaming at speedup 10; the kernel caps the request at
         # net.core.rmem_max
-        self._transport.get_extra_info("socket").setsockopt(
-            socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES
-        )
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+        self._sock = sock
+        if ep.scheme == "udpout":
+            self._peers[self._remote] = None
+        loop.add_reader(sock.fileno(), self._readable)
 
-    def _received(self, data: bytes, addr: tuple[str, int]) -> None:
-        peer = self._remote if self.endpoint.scheme == "udpout" else addr[:2]
-        self._peers.setdefault(peer, None)
-        self.on_bytes(data, peer)
+    def _readable(self) -> None:
+        for _ in range(READS_PER_WAKE):
+            sock = self._sock
+            if sock is None:  # closed by what the last datagram set off
+                return
+            try:
+                data, addr = sock.recvfrom(65536)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:  # e.g. ICMP port unreachable on udpout
+                self.dropped += 1
+                return
+            peer = self._remote if self.endpoint.scheme == "udpout" else addr[:2]
+            self._peers.setdefault(peer, None)
+            self.on_bytes(data, peer)
 
     def send(self, data: bytes, peer: Peer | None = None) -> None:
-        if self._transport is None or self._transport.is_closing():
+        sock = self._sock
+        if sock is None:
             self.dropped += 1
             return
         if self.endpoint.scheme == "udpout":
-            self._transport.sendto(data)
-            return
-        for addr in [peer] if peer is not None else list(self._peers):
-            self._transport.sendto(data, addr)
+            targets: list[Peer | None] = [None]  # the connected address
+        else:
+            targets = [peer] if peer is not None else list(self._peers)
+        for addr in targets:
+            try:
+                if addr is None:
+                    sock.send(data)
+                else:
+                    sock.sendto(data, addr)  # type: ignore[arg-type]
+            except OSError:  # a full send buffer (BlockingIOError), refused, unreachable
+                self.dropped += 1
 
     def peers(self) -> list[Peer]:
         return list(self._peers)
 
     @property
     def local_address(self) -> tuple[str, int] | None:
-        if self._transport is None:
+        if self._sock is None:
             return None
-        return self._transport.get_extra_info("sockname")[:2]
+        return self._sock.getsockname()[:2]
 
     def backlog(self) -> bool:
         """A datagram waits in the socket (FIONREAD: the size of the next one)."""
-        if self._transport is None or self._transport.is_closing():
+        if self._sock is None:
             return False
         size = array.array("i", [0])
-        fcntl.ioctl(self._transport.get_extra_info("socket").fileno(), termios.FIONREAD, size)
+        fcntl.ioctl(self._sock.fileno(), termios.FIONREAD, size)
         return size[0] > 0
 
     async def close(self) -> None:
-        """Close and wait until the socket is released (the port can be bound again)."""
-        if self._transport is not None:
-            self._transport.close()
-            self._transport = None
-        if self._protocol is not None:
-            await self._protocol.closed
-            self._protocol = None
+        """Close now: the port can be bound again at once."""
+        if self._sock is not None:
+            asyncio.get_running_loop().remove_reader(self._sock.fileno())
+            self._sock.close()
+            self._sock = None
 
 
 class _StreamPeers:

@@ -12,6 +12,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl_mock.ports import free_tcp_port
 from swarmctl.fleet import Link, LinkConfig
 from swarmctl.records import TlogWriter
+from swarmctl.wire.endpoint import parse_endpoint
+from swarmctl.wire.transports import READS_PER_WAKE, UdpTransport
 from tests.fleet.waits import until
 
 
@@ -231,3 +233,24 @@ async def test_what_arrives_while_the_loop_is_busy_waits_for_it(link):
         for p in packets:  # the loop runs nothing meanwhile: all of them wait in the socket
             s.sendto(p, link.local_address)
     assert await until(lambda: link.stats.packets_in == len(packets), timeout_s=30.0)
+
+
+async def test_a_busy_socket_is_drained_in_turns_with_the_others():
+    """A wake-up of the loop reads up to READS_PER_WAKE datagrams of one socket, so a socket
+    with a long queue does not hold back another socket's datagram until it is empty."""
+    order: list[str] = []
+    flood = UdpTransport(parse_endpoint("udpin:127.0.0.1:0"), lambda d, p: order.append("flood"))
+    quiet = UdpTransport(parse_endpoint("udpin:127.0.0.1:0"), lambda d, p: order.append("quiet"))
+    await flood.start()
+    await quiet.start()
+    try:
+        queued = 10 * READS_PER_WAKE
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            for _ in range(queued):  # the loop runs nothing meanwhile: all wait in the socket
+                s.sendto(b"x", flood.local_address)
+            s.sendto(b"y", quiet.local_address)
+        assert await until(lambda: len(order) == queued + 1, timeout_s=30.0)
+        assert order.index("quiet") <= 2 * READS_PER_WAKE
+    finally:
+        await flood.close()
+        await quiet.close()
