@@ -23,6 +23,15 @@ from swarmctl.wire.sensor import Observation
 _REJOIN_ATTEMPTS = 5
 
 
+async def _let_streams_run() -> None:
+    """Give the loop to the setpoint streams and the telemetry between the parts of a joint
+    step. Deciding, advancing and recording a step of 250 UAVs each take tens of ms; run back to
+    back without a pause they held every setpoint stream for longer than two of its periods once
+    per step, the p99 setpoint interval of ``benchmarks/bench_fleet.py`` (docs/fly.md, "Fleet
+    scale"). The engine's inputs are fixed before each part, so the decisions do not change."""
+    await asyncio.sleep(0)
+
+
 class JointSteps:
     """The search in lock-step joint steps, the homecoming and the landing."""
 
@@ -46,6 +55,7 @@ class JointSteps:
                 return
             before = engine.decisions_made
             moves = engine.decide()
+            await _let_streams_run()
             for step, uid, frm, to in engine.decisions_since(before):
                 self.recorder.emit(
                     ev.Decision(step, uid, list(frm), list(to), action_between(frm, to))
@@ -53,6 +63,7 @@ class JointSteps:
             targets = dict(moves)
             targets.update(self._homing_targets(exclude=set(moves)))
             targets.update(self._rejoin_targets())
+            await _let_streams_run()
             observations = await self.fly_to(targets, capture=True)
             self.reactions.apply_pending()
             live = set(engine.live)
@@ -70,7 +81,9 @@ class JointSteps:
                     step_obs[uid] = obs
             if step_obs or engine.live:
                 engine.advance(step_obs)
+                await _let_streams_run()
                 self.after_advance(step_obs)
+                await _let_streams_run()
             for uid, obs in observations.items():
                 u = self.state.uavs[uid]
                 if u.state == UavState.LOST and obs is not None and u.link_ok and not u.failed:

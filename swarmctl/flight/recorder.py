@@ -14,14 +14,26 @@ from swarmctl.flight.report import UavFigures, build_report, render_markdown, wr
 from swarmctl.flight.state import FlightState
 from swarmctl.flight.uav import Uav, UavState
 
+#: wall seconds a reading of the vehicles' clocks stands for the mission time
+MISSION_TIME_REUSE_S = 0.001
+
 
 class Recorder:
     """Mission time, events, the live view, and the report and Q-table at the end."""
 
     def __init__(self, state: FlightState) -> None:
         self.state = state
+        self._time_read_at = -1.0  # wall monotonic of the last reading of the vehicles' clocks
+        self._time = 0.0
 
     def mission_time(self) -> float:
+        """The furthest vehicle clock since its boot at the mission's start (wall time at the
+        speedup before any). Read at most once per ``MISSION_TIME_REUSE_S``: a joint step of
+        250 UAVs records 500 events in one go, and reading 250 clocks for each made recording
+        the step quadratic in the fleet; no clock moves within one such run of the loop."""
+        now = time.monotonic()
+        if now - self._time_read_at < MISSION_TIME_REUSE_S:
+            return self._time
         s = self.state
         times = [
             u.vehicle.time_boot_s - s.boot0[u.id]
@@ -29,8 +41,11 @@ class Recorder:
             if u.vehicle.time_boot_s is not None and u.id in s.boot0
         ]
         if times:
-            return max(0.0, max(times))
-        return 0.0 if not s.boot0 else (time.monotonic() - s.wall0) * s.speedup
+            self._time = max(0.0, max(times))
+        else:
+            self._time = 0.0 if not s.boot0 else (now - s.wall0) * s.speedup
+        self._time_read_at = now
+        return self._time
 
     def emit(self, event: ev.Event) -> None:
         s = self.state
