@@ -227,7 +227,7 @@ class MockFleet:
         host = self.config.host
         if self._network is not None:
             port = UdpPort(self._network, self._route_network)
-            await port.open(self._network[0])
+            await port.open(self._network[0], vehicles=len(self.vehicles))
             self._ports = [port]
             self._links = [[port] for _ in self.vehicles]
             self.endpoints = [f"udpin:{self._network[0]}:{self._network[1]}"] * len(self.vehicles)

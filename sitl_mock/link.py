@@ -7,6 +7,7 @@ Every datagram a vehicle sends or receives passes through ``VehicleLink``, where
 from __future__ import annotations
 
 import asyncio
+import socket
 from collections.abc import Callable
 from typing import Protocol
 
@@ -161,12 +162,22 @@ class UdpPort:
         self._parser = mavlink.MAVLink(None)
         self.datagrams_in = 0
 
-    async def open(self, bind_host: str, bind_port: int = 0) -> None:
+    async def open(self, bind_host: str, bind_port: int = 0, vehicles: int = 1) -> None:
+        """Bind; ``vehicles``: how many autopilots this one socket stands for (a shared network
+        serves all of them), each of which would have a receive buffer of its own."""
         loop = asyncio.get_running_loop()
-        _, proto = await loop.create_datagram_endpoint(
+        transport, proto = await loop.create_datagram_endpoint(
             lambda: _Datagrams(self._on_datagram), local_addr=(bind_host, bind_port)
         )
         self._proto = proto
+        if vehicles > 1:
+            # one autopilot process per vehicle would have the kernel's default buffer each
+            # (net.core.rmem_default); one shared socket with one default buffer dropped the
+            # controller's commands among 250 vehicles' setpoints (docs/sitl_mock.md)
+            sock = transport.get_extra_info("socket")
+            default = sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+            # Linux doubles what is set (bookkeeping) and caps it at net.core.rmem_max
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, default * vehicles // 2)
 
     @property
     def local_address(self) -> Address:

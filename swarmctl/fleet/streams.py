@@ -7,7 +7,12 @@ vehicle asks, message by message, with MAV_CMD_SET_MESSAGE_INTERVAL and checks t
 where that is refused or never acknowledged it falls back to the legacy REQUEST_DATA_STREAM for
 the stream group that carries the message (ArduPilot's ``STREAM_*`` groups in
 ``ArduCopter/GCS_Mavlink.cpp``). A message that stops arriving while the link is up is asked for
-again: an autopilot reboot resets its rates, and a lost link may have lost the request.
+again: an autopilot reboot resets its rates, and a lost link may have lost the request. One
+that arrives at more than ``TOO_FAST`` times its rate is asked again too (at most
+``TOO_FAST_ASKS`` times per boot): its request was lost on the way while its ack seemed to
+come, because COMMAND_ACK names only the command, so the late ack of an earlier
+SET_MESSAGE_INTERVAL answers the next one (seen at 250 vehicles on one network, where 194 kept
+EXTENDED_SYS_STATE at PX4's default 5 Hz after an "accepted" 2 Hz request).
 
 Whatever else the autopilot streams and nobody on the link reads is asked to stop
 (SET_MESSAGE_INTERVAL with interval -1: PX4 ``MavlinkReceiver::set_message_interval`` stops a
@@ -40,6 +45,13 @@ STALE_INTERVALS = 5
 #: an unread message is asked to stop after this many frames (a 50 Hz stream within 0.4 s, a
 #: 1 Hz one within 20 s; a message sent now and then, never)
 STOP_UNREAD_AFTER = 20
+#: a message heard at more than this many times its rate since it was asked for is asked again
+TOO_FAST = 2.0
+#: ... at most this many times per autopilot boot (an autopilot that streams faster than
+#: asked whatever it is told is left alone)
+TOO_FAST_ASKS = 3
+#: its rate is judged over at least this many of its intervals after the request
+RATE_WINDOW_INTERVALS = 20
 
 
 @dataclass(frozen=True)
@@ -71,6 +83,8 @@ class StreamStatus:
     last_seen_s: float | None = None
     asks: int = 0
     answered: bool = False  # a COMMAND_ACK came (accepted or refused)
+    heard_since_ask: int = 0
+    too_fast_asks: int = 0  # asked again for coming too fast, since the autopilot booted
 
 
 class StreamKeeper:
@@ -99,6 +113,7 @@ class StreamKeeper:
         self._stale_s = {
             r.msg_id: max(stale_s, STALE_INTERVALS / r.rate_hz / time_scale) for r in requests
         }
+        self._wall_hz = {r.msg_id: r.rate_hz * time_scale for r in requests}
         self._command = command
         self._send_data_stream = send_data_stream
         self.retry_s = retry_s
@@ -113,6 +128,7 @@ class StreamKeeper:
         s = self.status.get(msg_id)
         if s is not None:
             s.last_seen_s = time.monotonic()
+            s.heard_since_ask += 1
 
     def ask_again(self) -> None:
         """Ask for everything at the next check (after a link regain: the requests may have
@@ -124,6 +140,8 @@ class StreamKeeper:
     def rebooted(self) -> None:
         """The autopilot restarted with its default rates: ask again, and stop again."""
         self.stopped.clear()
+        for s in self.status.values():
+            s.too_fast_asks = 0
         self.ask_again()
 
     def missing(self) -> list[str]:
@@ -157,6 +175,9 @@ class StreamKeeper:
             fresh = s.last_seen_s is not None and now - s.last_seen_s <= self._stale_s[msg_id]
             if s.asked_s is None or (not fresh and now - s.asked_s >= self.retry_s):
                 await self._ask(s)
+            elif self._too_fast(s, now):
+                s.too_fast_asks += 1
+                await self._ask(s)
         if self._unread is None:
             return
         for msg_id, frames in list(self._unread().items()):
@@ -170,10 +191,22 @@ class StreamKeeper:
                 continue  # stopped or refused; an unanswered request is asked again
             await self._ask(status)
 
+    def _too_fast(self, s: StreamStatus, now: float) -> bool:
+        """An accepted request the autopilot does not keep to: more than ``TOO_FAST`` times the
+        rate over the time since it was asked (at least ``RATE_WINDOW_INTERVALS`` intervals)."""
+        if s.result != "ACCEPTED" or s.asked_s is None or s.too_fast_asks >= TOO_FAST_ASKS:
+            return False
+        wall_hz = self._wall_hz[s.request.msg_id]
+        elapsed = now - s.asked_s
+        if elapsed < max(self.retry_s, RATE_WINDOW_INTERVALS / wall_hz):
+            return False
+        return s.heard_since_ask > TOO_FAST * wall_hz * elapsed
+
     async def _ask(self, s: StreamStatus) -> None:
         r = s.request
         s.asked_s = time.monotonic()
         s.asks += 1
+        s.heard_since_ask = 0
         try:
             await self._command(
                 MAV_CMD_SET_MESSAGE_INTERVAL,

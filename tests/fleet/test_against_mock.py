@@ -220,3 +220,42 @@ async def test_the_controller_stops_the_streams_nobody_reads():
             assert v.time_boot_s - booted >= 2.0
             assert all(after[m] == before[m] for m in stop), (before, after)
             assert len(positions) >= 10  # 10 Hz asked, 2 s of vehicle time
+
+
+async def test_a_stream_faster_than_asked_is_asked_again():
+    """A SET_MESSAGE_INTERVAL lost on the way while an ack seemed to answer it (COMMAND_ACK
+    names only the command) leaves the stream at the autopilot's default: the controller sees
+    EXTENDED_SYS_STATE come at PX4's 5 Hz where it asked 2 Hz, and asks again."""
+    ess = mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
+    async with MockFleet(
+        MockConfig(count=1, autopilot="px4", speedup=SPEEDUP, base_port=0)
+    ) as mock:
+        specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
+        config = FleetConfig(
+            discover_timeout_s=5.0,
+            vehicle=VehicleConfig(
+                stream_stale_s=3.0 / SPEEDUP,
+                stream_check_s=0.5 / SPEEDUP,
+                time_scale=SPEEDUP,
+            ),
+        )
+        async with Fleet(specs, CELL_M, config=config) as fleet:
+            v = fleet.vehicles["u0"]
+            await v.wait_ready(10.0)
+            status = v.streams.status[ess]
+            assert status.result == "ACCEPTED" and status.asks == 1
+            (autopilot,) = mock.vehicles
+            table = autopilot.streams[autopilot.reply_channel]
+            table.set_hz(ess, 5.0, mock.clock())  # the request undone: PX4's onboard default
+
+            def asked_again() -> bool:
+                return status.asks == 2 and table.interval_s.get(ess) == pytest.approx(0.5)
+
+            for _ in range(400):  # bounded: 20 s wall, 100 s of the vehicle's time
+                if asked_again():
+                    break
+                await asyncio.sleep(0.05)
+            assert asked_again(), (status.asks, status.too_fast_asks, table.interval_s.get(ess))
+            assert status.too_fast_asks == 1
+            others = [s.asks for m, s in v.streams.status.items() if m != ess]
+            assert others == [1] * len(others)  # streams at their rate are not asked again
