@@ -26,14 +26,23 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from swarmctl.planning.compiled import Tree
 from swarmctl.planning.navigation import Goal, Navigator
 from swarmctl.planning.params import require
+from swarmctl.planning.paths import GridGraph
 from swarmctl.planning.scoring import footprint_radius
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import ACTIONS
+
+#: the four edge directions in ``GridGraph.faces`` order and, per direction, the index of its
+#: opposite (the face of the approach cell a goal is offered through)
+_FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
+_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -56,6 +65,20 @@ class CoordinationParams:
         require(self.hysteresis_steps >= 0, "hysteresis_steps", "must be >= 0")
         require(self.share_penalty >= 0, "share_penalty", "must be >= 0")
         require(self.w_pocket >= 0, "w_pocket", "must be >= 0")
+
+
+@lru_cache(maxsize=16)
+def face_table(graph: GridGraph) -> np.ndarray:
+    """``(N, 4)`` edge neighbours of every cell in ``_FACES`` order, ``N`` where off the map
+    (a BFS tree's position table has an unreached entry there)."""
+    rows, cols = graph.shape
+    r, c = np.divmod(np.arange(graph.size, dtype=np.int64), cols)
+    table = np.full((graph.size, 4), graph.size, dtype=np.int64)
+    for j, (dr, dc) in enumerate(_FACES):
+        inside = (0 <= r + dr) & (r + dr < rows) & (0 <= c + dc) & (c + dc < cols)
+        table[inside, j] = (r[inside] + dr) * cols + c[inside] + dc
+    table.setflags(write=False)
+    return table
 
 
 def cluster_side(params: CoordinationParams, view: PlannerView) -> int:
@@ -118,18 +141,16 @@ class Coordinator:
         unreachable = 1e9
         found = []
         full = np.full((len(agents), n_keys), unreachable)
+        front = np.fromiter(live_front, dtype=np.int64, count=len(live_front))
+        faces = face_table(belief.graph)[front]
         for i, a in enumerate(agents):
-            goals = nav.search(view, a, 0, -1, avoid_others=a in view.refused).goals
-            arr = np.array(goals, dtype=np.int64).reshape(-1, 3)
-            r, c = np.divmod(arr[:, 0], cols)
-            keys = (r // side) * bins + c // side
-            order = np.arange(keys.size)
+            cells, dist, keys = self._reached(view, nav, a, front, faces, cols, side, bins)
             first = np.full(n_keys, -1, dtype=np.int64)
-            first[keys[::-1]] = order[::-1]  # the last write wins: the nearest cell of each
+            first[keys[::-1]] = np.arange(keys.size)[::-1]  # the last write wins: the nearest
             counts = np.bincount(keys, minlength=n_keys)
             hit = first >= 0
-            full[i, hit] = arr[first[hit], 1] + self.params.w_pocket * counts[hit]
-            found.append((arr[:, 0], keys))
+            full[i, hit] = dist[first[hit]] + self.params.w_pocket * counts[hit]
+            found.append((cells, keys))
         present = np.flatnonzero((full < unreachable).any(axis=0))
         if present.size == 0:
             return self.targets
@@ -162,6 +183,40 @@ class Coordinator:
                 self.targets[a] = free[0] if free else mine[0]
             taken.add(self.targets[a])
         return self.targets
+
+    @staticmethod
+    def _reached(
+        view: PlannerView,
+        nav: Navigator,
+        agent: str,
+        front: np.ndarray,
+        faces: np.ndarray,
+        cols: int,
+        side: int,
+        bins: int,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The agent's reachable frontier cells in the order its search meets them, their path
+        distances and cluster keys: what ``nav.search(view, agent, 0)`` reports, read from
+        the same cached BFS tree without building the list of every goal (the navigator's
+        later search of the same step reuses that tree)."""
+        belief = view.belief
+        graph = belief.graph
+        avoid: frozenset[int] = frozenset()
+        if agent in view.refused:
+            avoid = frozenset(graph.index(c) for c in view.others(agent))
+        start = graph.index(view.positions[agent])
+        tree = belief.paths.search([start], frozenset(), 0, avoid).parent
+        assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
+        # a goal is offered at (position of its approach cell, face of that cell), as
+        # compiled.nearest_goals orders them; positions of unreached cells are huge
+        offer = tree.pos[faces] * 4 + _OPPOSITE
+        best = offer.min(axis=1)
+        reached = np.flatnonzero(best < 4 * tree.order.size)
+        rank = reached[np.argsort(best[reached])]
+        at = best[rank] // 4
+        cells = front[rank]
+        r, c = np.divmod(cells, cols)
+        return cells, tree.distances(at), (r // side) * bins + c // side
 
     def _needed(self, view: PlannerView, nav: Navigator, live_front: set[int]) -> bool:
         """A new assignment is due when some UAV has no valid route (it saw its target, was
