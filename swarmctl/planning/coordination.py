@@ -30,11 +30,15 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
 
-from swarmctl.planning.compiled import Tree
+from swarmctl.planning.belief import FREE, BeliefMap
+from swarmctl.planning.compiled import Tree, allowed_moves
 from swarmctl.planning.navigation import Goal, Navigator
 from swarmctl.planning.params import require
 from swarmctl.planning.paths import GridGraph
+from swarmctl.planning.route import UNREACHABLE, plan_routes
 from swarmctl.planning.scoring import footprint_radius
 from swarmctl.planning.view import PlannerView
 from swarmctl.wire.grid import ACTIONS
@@ -56,6 +60,10 @@ class CoordinationParams:
     better one)."""
     share_penalty: float = 20.0
     """Extra cost per UAV already assigned to a cluster, for the UAVs left over."""
+    routes: bool = False
+    """Order each UAV's clusters as a min-max route (:mod:`swarmctl.planning.route`) and go to
+    the first of its route; False (measured better on three of the four suite means, see
+    ``docs/algorithms.md``): each UAV's cluster by the one-to-one assignment of the costs."""
     w_pocket: float = 1.0
     """Steps added per frontier cell of the cluster: small pockets (dead ends, corners) are
     cleared before the UAV moves on, instead of being left behind for a long way back."""
@@ -81,16 +89,91 @@ def face_table(graph: GridGraph) -> np.ndarray:
     return table
 
 
-def cluster_side(params: CoordinationParams, view: PlannerView) -> int:
-    return params.cluster_cells or 2 * footprint_radius(view.belief) + 2
+def cluster_side(params: CoordinationParams, belief: BeliefMap) -> int:
+    return params.cluster_cells or 2 * footprint_radius(belief) + 2
 
 
-def assign_clusters(cost: np.ndarray, share_penalty: float) -> list[int]:
+def cluster_distances(
+    belief: BeliefMap, front: np.ndarray, label: np.ndarray, n_clusters: int
+) -> np.ndarray:
+    """Steps between clusters on the known-free cells, ``(n, n)``, ``UNREACHABLE`` where no
+    path joins them.
+
+    One BFS from the approach cells of every cluster's frontier cells splits the free cells
+    into the clusters' regions (each cell to the cluster it is nearest to, a geodesic Voronoi
+    partition); two regions that touch give an edge of the cells' distances plus the step
+    between them, and shortest paths over those edges (Dijkstra on the cluster graph) the
+    distances. Exact where the shortest path between two clusters crosses no third region,
+    otherwise a path through that cluster (which a route would pass anyway): one whole-map
+    BFS instead of one per cluster.
+    """
+    graph = belief.graph
+    size = graph.size
+    free = np.append(np.frombuffer(belief.cells, dtype=np.uint8) == FREE, False)
+    faces = face_table(graph)[front]
+    ok = free[faces] & (label >= 0)[:, None]
+    cells = faces[ok]
+    owners = np.broadcast_to(label[:, None], faces.shape)[ok]
+    # one source per cluster, its approach cell nearest the cluster's centre: a path through
+    # a third cluster's region then passes its source, so every distance is a real path's
+    cols = graph.shape[1]
+    r, c = np.divmod(front, cols)
+    mine = label >= 0
+    count = np.bincount(label[mine], minlength=n_clusters)
+    centre_r = np.bincount(label[mine], r[mine], n_clusters) / np.maximum(count, 1)
+    centre_c = np.bincount(label[mine], c[mine], n_clusters) / np.maximum(count, 1)
+    cr, cc = np.divmod(cells, cols)
+    off = (cr - centre_r[owners]) ** 2 + (cc - centre_c[owners]) ** 2
+    pick = np.lexsort((cells, off, owners))
+    head = pick[np.flatnonzero(np.diff(owners[pick], prepend=-1))]
+    sources, first = np.unique(cells[head], return_index=True)
+    owner = np.full(size + 1, -1, dtype=np.int64)
+    owner[sources] = owners[head][first]
+    tree = belief.paths.search(sources.tolist(), frozenset(), 0).parent
+    assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
+    # the source every cell descends from, by pointer jumping up the BFS parents
+    up = tree.pred.astype(np.int64)
+    up[up < 0] = size
+    up[sources] = sources
+    up[size] = size
+    while True:
+        nxt = up[up]
+        if np.array_equal(nxt, up):
+            break
+        up = nxt
+    region = owner[up]
+    dist = np.zeros(size + 1, dtype=np.int64)
+    dist[tree.order] = tree.distances(np.arange(tree.order.size))
+    moves = allowed_moves(free[:size].reshape(graph.shape)).reshape(size, 8)
+    weight = np.zeros((n_clusters, n_clusters))
+    for k, (dr, dc) in enumerate(ACTIONS[1:]):
+        u = np.flatnonzero(moves[:, k] & (region[:size] >= 0))
+        v = u + dr * cols + dc
+        a, b = region[u], region[v]
+        cross = (a != b) & (b >= 0)
+        a, b, w = a[cross], b[cross], dist[u[cross]] + dist[v[cross]] + 1
+        if w.size:
+            pair = a * n_clusters + b
+            order = np.lexsort((w, pair))
+            pair, w = pair[order], w[order]
+            head = np.flatnonzero(np.diff(pair, prepend=-1))
+            flat = weight.reshape(-1)
+            cur = flat[pair[head]]
+            flat[pair[head]] = np.where(cur > 0, np.minimum(cur, w[head]), w[head])
+    out = shortest_path(csr_matrix(weight), method="D", directed=False)
+    out[~np.isfinite(out)] = UNREACHABLE
+    return out
+
+
+def assign_clusters(
+    cost: np.ndarray, share_penalty: float, load: np.ndarray | None = None
+) -> list[int]:
     """Cluster index per agent (row): optimal one-to-one assignment first, then the agents left
-    over in rounds, each taken cluster costing ``share_penalty`` more per agent holding it."""
+    over in rounds, each taken cluster costing ``share_penalty`` more per agent holding it
+    (``load``: agents already holding each cluster before the first round)."""
     n_agents, n_clusters = cost.shape
     out = [-1] * n_agents
-    load = np.zeros(n_clusters)
+    load = np.zeros(n_clusters) if load is None else load.copy()
     left = list(range(n_agents))
     while left:
         sub = cost[left] + share_penalty * load[None, :]
@@ -108,16 +191,19 @@ class Coordinator:
     def __init__(self, params: CoordinationParams) -> None:
         self.params = params
         self.targets: dict[str, int] = {}
+        #: each agent's planned clusters (bin keys) in visiting order, at the last assignment
+        self.routes: dict[str, list[int]] = {}
 
     def reset(self) -> None:
         self.targets = {}
+        self.routes = {}
 
     def assign(self, view: PlannerView, nav: Navigator) -> dict[str, int]:
         """Target frontier cell per live UAV with a reachable frontier; routes of UAVs whose
         target changed are dropped from ``nav`` so that it routes them anew."""
         belief = view.belief
         cols = belief.shape[1]
-        side = cluster_side(self.params, view)
+        side = cluster_side(self.params, belief)
         agents = list(view.order)
         for a in agents:  # the navigator's own reactions, done first so they count here
             if a in view.collided:
@@ -138,23 +224,25 @@ class Coordinator:
         rows = belief.shape[0]
         bins = -(-cols // side)
         n_keys = -(-rows // side) * bins
-        unreachable = 1e9
+        n = len(agents)
         found = []
-        full = np.full((len(agents), n_keys), unreachable)
-        front = np.fromiter(live_front, dtype=np.int64, count=len(live_front))
+        steps = np.full((n, n_keys), UNREACHABLE)
+        pocket = np.zeros((n, n_keys))
+        front = np.sort(np.fromiter(live_front, dtype=np.int64, count=len(live_front)))
         faces = face_table(belief.graph)[front]
         for i, a in enumerate(agents):
             cells, dist, keys = self._reached(view, nav, a, front, faces, cols, side, bins)
             first = np.full(n_keys, -1, dtype=np.int64)
             first[keys[::-1]] = np.arange(keys.size)[::-1]  # the last write wins: the nearest
-            counts = np.bincount(keys, minlength=n_keys)
             hit = first >= 0
-            full[i, hit] = dist[first[hit]] + self.params.w_pocket * counts[hit]
+            steps[i, hit] = dist[first[hit]]
+            pocket[i] = self.params.w_pocket * np.bincount(keys, minlength=n_keys)
             found.append((cells, keys))
-        present = np.flatnonzero((full < unreachable).any(axis=0))
+        present = np.flatnonzero((steps < UNREACHABLE).any(axis=0))
         if present.size == 0:
             return self.targets
-        cost = full[:, present]
+        steps = steps[:, present]
+        cost = steps + pocket[:, present]
         current: dict[str, int] = {}
         for i, a in enumerate(agents):
             route = nav.routes.get(a)
@@ -162,14 +250,17 @@ class Coordinator:
                 r, c = divmod(route.target, cols)
                 key = (r // side) * bins + c // side
                 k = int(np.searchsorted(present, key))
-                if k < present.size and present[k] == key and cost[i, k] < unreachable:
+                if k < present.size and present[k] == key and steps[i, k] < UNREACHABLE:
                     current[a] = k
                     cost[i, k] -= self.params.hysteresis_steps
-        picks = assign_clusters(cost, self.params.share_penalty)
+        if self.params.routes:
+            picks = self._route_picks(belief, agents, front, steps, present, current, cost)
+        else:
+            picks = assign_clusters(cost, self.params.share_penalty)
         taken: set[int] = set()
         for i, a in enumerate(agents):
             k = picks[i]
-            if cost[i, k] >= unreachable:
+            if k < 0 or steps[i, k] >= UNREACHABLE:
                 nav.drop(a)  # no reachable frontier for this UAV
                 continue
             route = nav.routes.get(a)
@@ -183,6 +274,40 @@ class Coordinator:
                 self.targets[a] = free[0] if free else mine[0]
             taken.add(self.targets[a])
         return self.targets
+
+    def _route_picks(
+        self,
+        belief: BeliefMap,
+        agents: list[str],
+        front: np.ndarray,
+        steps: np.ndarray,
+        present: np.ndarray,
+        current: dict[str, int],
+        cost: np.ndarray,
+    ) -> list[int]:
+        """Each agent's first cluster of its route (:func:`route.plan_routes`); agents left
+        without a route (fewer clusters than agents) help: assigned like the rest over
+        the clusters, each costing ``share_penalty`` more per agent already going there."""
+        side = cluster_side(self.params, belief)
+        cols = belief.shape[1]
+        r, c = np.divmod(front, cols)
+        keys = (r // side) * (-(-cols // side)) + c // side
+        k = np.searchsorted(present, keys)
+        k[k >= present.size] = 0
+        label = np.where(present[k] == keys, k, -1)
+        between = cluster_distances(belief, front, label, present.size)
+        service = self.params.w_pocket * np.bincount(label[label >= 0], minlength=present.size)
+        first = [current.get(a, -1) for a in agents]  # hysteresis: a UAV keeps its cluster
+        routes = plan_routes(steps, between, service, first)
+        self.routes = {a: present[route].tolist() for a, route in zip(agents, routes, strict=True)}
+        picks = [route[0] if route else -1 for route in routes]
+        idle = [i for i, p in enumerate(picks) if p < 0]
+        if idle:
+            load = np.bincount([p for p in picks if p >= 0], minlength=present.size)
+            helping = assign_clusters(cost[idle], self.params.share_penalty, load.astype(float))
+            for i, p in zip(idle, helping, strict=True):
+                picks[i] = p
+        return picks
 
     @staticmethod
     def _reached(
