@@ -20,6 +20,12 @@ clusters than UAVs are assigned again over the clusters, each cluster already ta
 The other UAVs take part in that assignment too: a UAV keeps its current target while its
 cluster stays assigned to it (hysteresis, so it does not dither between cells of one cluster);
 otherwise it takes the nearest cell of its cluster that no other UAV targets.
+
+With ``route_fleet`` set, fleets up to that size plan routes instead: each UAV's clusters in
+visiting order (:func:`swarmctl.planning.route.plan_routes`, TARE's global tour split over
+the fleet, min-max), a UAV committed to its current cluster as the first of its route, the
+distances between clusters from one BFS (:func:`cluster_distances`). Off by default: it
+measured no better than the assignment (``docs/algorithms.md``).
 """
 
 from __future__ import annotations
@@ -60,10 +66,11 @@ class CoordinationParams:
     better one)."""
     share_penalty: float = 20.0
     """Extra cost per UAV already assigned to a cluster, for the UAVs left over."""
-    routes: bool = False
-    """Order each UAV's clusters as a min-max route (:mod:`swarmctl.planning.route`) and go to
-    the first of its route; False (measured better on three of the four suite means, see
-    ``docs/algorithms.md``): each UAV's cluster by the one-to-one assignment of the costs."""
+    route_fleet: int = 0
+    """Fleets of at most this many live UAVs follow routes: each UAV's clusters ordered as a
+    min-max route (:mod:`swarmctl.planning.route`), the UAV going to the first of its route;
+    larger fleets take one cluster per UAV by the one-to-one assignment of ``C``. 0 (the
+    default) = never: routes measured no better on the suites (``docs/algorithms.md``)."""
     w_pocket: float = 1.0
     """Steps added per frontier cell of the cluster: small pockets (dead ends, corners) are
     cleared before the UAV moves on, instead of being left behind for a long way back."""
@@ -73,6 +80,7 @@ class CoordinationParams:
         require(self.hysteresis_steps >= 0, "hysteresis_steps", "must be >= 0")
         require(self.share_penalty >= 0, "share_penalty", "must be >= 0")
         require(self.w_pocket >= 0, "w_pocket", "must be >= 0")
+        require(self.route_fleet >= 0, "route_fleet", "must be >= 0")
 
 
 @lru_cache(maxsize=16)
@@ -125,10 +133,10 @@ def cluster_distances(
     cr, cc = np.divmod(cells, cols)
     off = (cr - centre_r[owners]) ** 2 + (cc - centre_c[owners]) ** 2
     pick = np.lexsort((cells, off, owners))
-    head = pick[np.flatnonzero(np.diff(owners[pick], prepend=-1))]
-    sources, first = np.unique(cells[head], return_index=True)
+    chosen = pick[np.flatnonzero(np.diff(owners[pick], prepend=-1))]  # one per cluster
+    sources, first = np.unique(cells[chosen], return_index=True)
     owner = np.full(size + 1, -1, dtype=np.int64)
-    owner[sources] = owners[head][first]
+    owner[sources] = owners[chosen][first]
     tree = belief.paths.search(sources.tolist(), frozenset(), 0).parent
     assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
     # the source every cell descends from, by pointer jumping up the BFS parents
@@ -161,6 +169,9 @@ def cluster_distances(
             cur = flat[pair[head]]
             flat[pair[head]] = np.where(cur > 0, np.minimum(cur, w[head]), w[head])
     out = shortest_path(csr_matrix(weight), method="D", directed=False)
+    # a cluster whose source another cluster got (the same approach cell) is where that is
+    alias = owner[cells[chosen]]
+    out = out[np.ix_(alias, alias)]
     out[~np.isfinite(out)] = UNREACHABLE
     return out
 
@@ -253,7 +264,7 @@ class Coordinator:
                 if k < present.size and present[k] == key and steps[i, k] < UNREACHABLE:
                     current[a] = k
                     cost[i, k] -= self.params.hysteresis_steps
-        if self.params.routes:
+        if len(agents) <= self.params.route_fleet:
             picks = self._route_picks(belief, agents, front, steps, present, current, cost)
         else:
             picks = assign_clusters(cost, self.params.share_penalty)

@@ -43,8 +43,10 @@ def plan_routes(
     routes: list[list[int]] = [[] for _ in range(n_agents)]
     length = np.zeros(n_agents)
     free = np.ones(n_clusters, dtype=bool)
+    fixed = [False] * n_agents  # the first stop is the committed one: nothing goes before it
     for a, k in enumerate(first):
         if k >= 0 and free[k] and start[a, k] < UNREACHABLE:
+            fixed[a] = True
             routes[a].append(k)
             length[a] = start[a, k] + service[k]
             free[k] = False
@@ -62,7 +64,7 @@ def plan_routes(
     added = np.full((n_agents, n_clusters), np.inf)
     where = np.zeros((n_agents, n_clusters), dtype=np.int64)
     for a in range(n_agents):
-        added[a], where[a] = _insertions(start[a], between, routes[a], first_fixed(first, a))
+        added[a], where[a] = _insertions(start[a], between, routes[a], fixed[a])
     reach = (start < UNREACHABLE).any(axis=0)
     free &= reach
     while free.any():
@@ -76,14 +78,10 @@ def plan_routes(
         routes[a].insert(int(where[a, k]), k)
         length[a] = total[a, k] + service[k]
         free[k] = False
-        added[a], where[a] = _insertions(start[a], between, routes[a], first_fixed(first, a))
+        added[a], where[a] = _insertions(start[a], between, routes[a], fixed[a])
     for a in range(n_agents):
-        routes[a] = two_opt(start[a], between, routes[a], first_fixed(first, a))
+        routes[a] = two_opt(start[a], between, routes[a], fixed[a])
     return routes
-
-
-def first_fixed(first: Sequence[int], agent: int) -> bool:
-    return agent < len(first) and first[agent] >= 0
 
 
 def _insertions(
