@@ -105,15 +105,15 @@ def cluster_distances(
     belief: BeliefMap, front: np.ndarray, label: np.ndarray, n_clusters: int
 ) -> np.ndarray:
     """Steps between clusters on the known-free cells, ``(n, n)``, ``UNREACHABLE`` where no
-    path joins them.
+    path joins them; ``label`` is the cluster of each cell of ``front`` (-1: none).
 
-    One BFS from the approach cells of every cluster's frontier cells splits the free cells
-    into the clusters' regions (each cell to the cluster it is nearest to, a geodesic Voronoi
-    partition); two regions that touch give an edge of the cells' distances plus the step
-    between them, and shortest paths over those edges (Dijkstra on the cluster graph) the
-    distances. Exact where the shortest path between two clusters crosses no third region,
-    otherwise a path through that cluster (which a route would pass anyway): one whole-map
-    BFS instead of one per cluster.
+    One BFS from one approach cell per cluster (the one nearest the cluster's centre) splits
+    the free cells into the clusters' regions (each cell to the source it is nearest to, a
+    geodesic Voronoi partition); two regions that touch give an edge of the two cells'
+    distances plus the step between them, and shortest paths over those edges (Dijkstra on
+    the cluster graph) the distances: each one the length of a real path between the two
+    sources, so never below the shortest one, and equal to it where that path crosses no
+    third region. One whole-map BFS instead of one per cluster.
     """
     graph = belief.graph
     size = graph.size
@@ -122,8 +122,8 @@ def cluster_distances(
     ok = free[faces] & (label >= 0)[:, None]
     cells = faces[ok]
     owners = np.broadcast_to(label[:, None], faces.shape)[ok]
-    # one source per cluster, its approach cell nearest the cluster's centre: a path through
-    # a third cluster's region then passes its source, so every distance is a real path's
+    # one source per cluster: with several, a path through a third region would not pay the
+    # way between that region's sources, and a distance could be below any real path's
     cols = graph.shape[1]
     r, c = np.divmod(front, cols)
     mine = label >= 0
@@ -202,12 +202,9 @@ class Coordinator:
     def __init__(self, params: CoordinationParams) -> None:
         self.params = params
         self.targets: dict[str, int] = {}
-        #: each agent's planned clusters (bin keys) in visiting order, at the last assignment
-        self.routes: dict[str, list[int]] = {}
 
     def reset(self) -> None:
         self.targets = {}
-        self.routes = {}
 
     def assign(self, view: PlannerView, nav: Navigator) -> dict[str, int]:
         """Target frontier cell per live UAV with a reachable frontier; routes of UAVs whose
@@ -310,7 +307,6 @@ class Coordinator:
         service = self.params.w_pocket * np.bincount(label[label >= 0], minlength=present.size)
         first = [current.get(a, -1) for a in agents]  # hysteresis: a UAV keeps its cluster
         routes = plan_routes(steps, between, service, first)
-        self.routes = {a: present[route].tolist() for a, route in zip(agents, routes, strict=True)}
         picks = [route[0] if route else -1 for route in routes]
         idle = [i for i, p in enumerate(picks) if p < 0]
         if idle:
