@@ -20,20 +20,39 @@ clusters than UAVs are assigned again over the clusters, each cluster already ta
 The other UAVs take part in that assignment too: a UAV keeps its current target while its
 cluster stays assigned to it (hysteresis, so it does not dither between cells of one cluster);
 otherwise it takes the nearest cell of its cluster that no other UAV targets.
+
+With ``route_fleet`` set, fleets up to that size plan routes instead: each UAV's clusters in
+visiting order (:func:`swarmctl.planning.route.plan_routes`, TARE's global tour split over
+the fleet, min-max), a UAV committed to its current cluster as the first of its route, the
+distances between clusters from one BFS (:func:`cluster_distances`). Off by default: it
+measured no better than the assignment (``docs/algorithms.md``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
 
+from swarmctl.planning.belief import FREE, BeliefMap
+from swarmctl.planning.compiled import Tree, allowed_moves
 from swarmctl.planning.navigation import Goal, Navigator
 from swarmctl.planning.params import require
+from swarmctl.planning.paths import GridGraph
+from swarmctl.planning.route import UNREACHABLE, plan_routes
 from swarmctl.planning.scoring import footprint_radius
 from swarmctl.planning.view import PlannerView
+from swarmctl.wire.grid import ACTIONS
+
+#: the four edge directions in ``GridGraph.faces`` order and, per direction, the index of its
+#: opposite (the face of the approach cell a goal is offered through)
+_FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
+_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -47,6 +66,11 @@ class CoordinationParams:
     better one)."""
     share_penalty: float = 20.0
     """Extra cost per UAV already assigned to a cluster, for the UAVs left over."""
+    route_fleet: int = 0
+    """Fleets of at most this many live UAVs follow routes: each UAV's clusters ordered as a
+    min-max route (:mod:`swarmctl.planning.route`), the UAV going to the first of its route;
+    larger fleets take one cluster per UAV by the one-to-one assignment of ``C``. 0 (the
+    default) = never: routes measured no better on the suites (``docs/algorithms.md``)."""
     w_pocket: float = 1.0
     """Steps added per frontier cell of the cluster: small pockets (dead ends, corners) are
     cleared before the UAV moves on, instead of being left behind for a long way back."""
@@ -56,18 +80,111 @@ class CoordinationParams:
         require(self.hysteresis_steps >= 0, "hysteresis_steps", "must be >= 0")
         require(self.share_penalty >= 0, "share_penalty", "must be >= 0")
         require(self.w_pocket >= 0, "w_pocket", "must be >= 0")
+        require(self.route_fleet >= 0, "route_fleet", "must be >= 0")
 
 
-def cluster_side(params: CoordinationParams, view: PlannerView) -> int:
-    return params.cluster_cells or 2 * footprint_radius(view.belief) + 2
+@lru_cache(maxsize=16)
+def face_table(graph: GridGraph) -> np.ndarray:
+    """``(N, 4)`` edge neighbours of every cell in ``_FACES`` order, ``N`` where off the map
+    (a BFS tree's position table has an unreached entry there)."""
+    rows, cols = graph.shape
+    r, c = np.divmod(np.arange(graph.size, dtype=np.int64), cols)
+    table = np.full((graph.size, 4), graph.size, dtype=np.int64)
+    for j, (dr, dc) in enumerate(_FACES):
+        inside = (0 <= r + dr) & (r + dr < rows) & (0 <= c + dc) & (c + dc < cols)
+        table[inside, j] = (r[inside] + dr) * cols + c[inside] + dc
+    table.setflags(write=False)
+    return table
 
 
-def assign_clusters(cost: np.ndarray, share_penalty: float) -> list[int]:
+def cluster_side(params: CoordinationParams, belief: BeliefMap) -> int:
+    return params.cluster_cells or 2 * footprint_radius(belief) + 2
+
+
+def cluster_distances(
+    belief: BeliefMap, front: np.ndarray, label: np.ndarray, n_clusters: int
+) -> np.ndarray:
+    """Steps between clusters on the known-free cells, ``(n, n)``, ``UNREACHABLE`` where no
+    path joins them; ``label`` is the cluster of each cell of ``front`` (-1: none).
+
+    One BFS from one approach cell per cluster (the one nearest the cluster's centre) splits
+    the free cells into the clusters' regions (each cell to the source it is nearest to, a
+    geodesic Voronoi partition); two regions that touch give an edge of the two cells'
+    distances plus the step between them, and shortest paths over those edges (Dijkstra on
+    the cluster graph) the distances: each one the length of a real path between the two
+    sources, so never below the shortest one, and equal to it where that path crosses no
+    third region. One whole-map BFS instead of one per cluster.
+    """
+    graph = belief.graph
+    size = graph.size
+    free = np.append(np.frombuffer(belief.cells, dtype=np.uint8) == FREE, False)
+    faces = face_table(graph)[front]
+    ok = free[faces] & (label >= 0)[:, None]
+    cells = faces[ok]
+    owners = np.broadcast_to(label[:, None], faces.shape)[ok]
+    # one source per cluster: with several, a path through a third region would not pay the
+    # way between that region's sources, and a distance could be below any real path's
+    cols = graph.shape[1]
+    r, c = np.divmod(front, cols)
+    mine = label >= 0
+    count = np.bincount(label[mine], minlength=n_clusters)
+    centre_r = np.bincount(label[mine], r[mine], n_clusters) / np.maximum(count, 1)
+    centre_c = np.bincount(label[mine], c[mine], n_clusters) / np.maximum(count, 1)
+    cr, cc = np.divmod(cells, cols)
+    off = (cr - centre_r[owners]) ** 2 + (cc - centre_c[owners]) ** 2
+    pick = np.lexsort((cells, off, owners))
+    chosen = pick[np.flatnonzero(np.diff(owners[pick], prepend=-1))]  # one per cluster
+    sources, first = np.unique(cells[chosen], return_index=True)
+    owner = np.full(size + 1, -1, dtype=np.int64)
+    owner[sources] = owners[chosen][first]
+    tree = belief.paths.search(sources.tolist(), frozenset(), 0).parent
+    assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
+    # the source every cell descends from, by pointer jumping up the BFS parents
+    up = tree.pred.astype(np.int64)
+    up[up < 0] = size
+    up[sources] = sources
+    up[size] = size
+    while True:
+        nxt = up[up]
+        if np.array_equal(nxt, up):
+            break
+        up = nxt
+    region = owner[up]
+    dist = np.zeros(size + 1, dtype=np.int64)
+    dist[tree.order] = tree.distances(np.arange(tree.order.size))
+    moves = allowed_moves(free[:size].reshape(graph.shape)).reshape(size, 8)
+    weight = np.zeros((n_clusters, n_clusters))
+    for k, (dr, dc) in enumerate(ACTIONS[1:]):
+        u = np.flatnonzero(moves[:, k] & (region[:size] >= 0))
+        v = u + dr * cols + dc
+        a, b = region[u], region[v]
+        cross = (a != b) & (b >= 0)
+        a, b, w = a[cross], b[cross], dist[u[cross]] + dist[v[cross]] + 1
+        if w.size:
+            pair = a * n_clusters + b
+            order = np.lexsort((w, pair))
+            pair, w = pair[order], w[order]
+            head = np.flatnonzero(np.diff(pair, prepend=-1))
+            flat = weight.reshape(-1)
+            cur = flat[pair[head]]
+            flat[pair[head]] = np.where(cur > 0, np.minimum(cur, w[head]), w[head])
+    out = shortest_path(csr_matrix(weight), method="D", directed=False)
+    # a cluster whose source another cluster got (the same approach cell) is where that is
+    alias = owner[cells[chosen]]
+    out = out[np.ix_(alias, alias)]
+    out[~np.isfinite(out)] = UNREACHABLE
+    return out
+
+
+def assign_clusters(
+    cost: np.ndarray, share_penalty: float, load: np.ndarray | None = None
+) -> list[int]:
     """Cluster index per agent (row): optimal one-to-one assignment first, then the agents left
-    over in rounds, each taken cluster costing ``share_penalty`` more per agent holding it."""
+    over in rounds, each taken cluster costing ``share_penalty`` more per agent holding it
+    (``load``: agents already holding each cluster before the first round)."""
     n_agents, n_clusters = cost.shape
     out = [-1] * n_agents
-    load = np.zeros(n_clusters)
+    load = np.zeros(n_clusters) if load is None else load.copy()
     left = list(range(n_agents))
     while left:
         sub = cost[left] + share_penalty * load[None, :]
@@ -94,7 +211,7 @@ class Coordinator:
         target changed are dropped from ``nav`` so that it routes them anew."""
         belief = view.belief
         cols = belief.shape[1]
-        side = cluster_side(self.params, view)
+        side = cluster_side(self.params, belief)
         agents = list(view.order)
         for a in agents:  # the navigator's own reactions, done first so they count here
             if a in view.collided:
@@ -115,25 +232,25 @@ class Coordinator:
         rows = belief.shape[0]
         bins = -(-cols // side)
         n_keys = -(-rows // side) * bins
-        unreachable = 1e9
+        n = len(agents)
         found = []
-        full = np.full((len(agents), n_keys), unreachable)
+        steps = np.full((n, n_keys), UNREACHABLE)
+        pocket = np.zeros((n, n_keys))
+        front = np.sort(np.fromiter(live_front, dtype=np.int64, count=len(live_front)))
+        faces = face_table(belief.graph)[front]
         for i, a in enumerate(agents):
-            goals = nav.search(view, a, 0, -1, avoid_others=a in view.refused).goals
-            arr = np.array(goals, dtype=np.int64).reshape(-1, 3)
-            r, c = np.divmod(arr[:, 0], cols)
-            keys = (r // side) * bins + c // side
-            order = np.arange(keys.size)
+            cells, dist, keys = self._reached(view, nav, a, front, faces, cols, side, bins)
             first = np.full(n_keys, -1, dtype=np.int64)
-            first[keys[::-1]] = order[::-1]  # the last write wins: the nearest cell of each
-            counts = np.bincount(keys, minlength=n_keys)
+            first[keys[::-1]] = np.arange(keys.size)[::-1]  # the last write wins: the nearest
             hit = first >= 0
-            full[i, hit] = arr[first[hit], 1] + self.params.w_pocket * counts[hit]
-            found.append((arr[:, 0], keys))
-        present = np.flatnonzero((full < unreachable).any(axis=0))
+            steps[i, hit] = dist[first[hit]]
+            pocket[i] = self.params.w_pocket * np.bincount(keys, minlength=n_keys)
+            found.append((cells, keys))
+        present = np.flatnonzero((steps < UNREACHABLE).any(axis=0))
         if present.size == 0:
             return self.targets
-        cost = full[:, present]
+        steps = steps[:, present]
+        cost = steps + pocket[:, present]
         current: dict[str, int] = {}
         for i, a in enumerate(agents):
             route = nav.routes.get(a)
@@ -141,14 +258,17 @@ class Coordinator:
                 r, c = divmod(route.target, cols)
                 key = (r // side) * bins + c // side
                 k = int(np.searchsorted(present, key))
-                if k < present.size and present[k] == key and cost[i, k] < unreachable:
+                if k < present.size and present[k] == key and steps[i, k] < UNREACHABLE:
                     current[a] = k
                     cost[i, k] -= self.params.hysteresis_steps
-        picks = assign_clusters(cost, self.params.share_penalty)
+        if len(agents) <= self.params.route_fleet:
+            picks = self._route_picks(belief, agents, front, steps, present, current, cost)
+        else:
+            picks = assign_clusters(cost, self.params.share_penalty)
         taken: set[int] = set()
         for i, a in enumerate(agents):
             k = picks[i]
-            if cost[i, k] >= unreachable:
+            if k < 0 or steps[i, k] >= UNREACHABLE:
                 nav.drop(a)  # no reachable frontier for this UAV
                 continue
             route = nav.routes.get(a)
@@ -162,6 +282,73 @@ class Coordinator:
                 self.targets[a] = free[0] if free else mine[0]
             taken.add(self.targets[a])
         return self.targets
+
+    def _route_picks(
+        self,
+        belief: BeliefMap,
+        agents: list[str],
+        front: np.ndarray,
+        steps: np.ndarray,
+        present: np.ndarray,
+        current: dict[str, int],
+        cost: np.ndarray,
+    ) -> list[int]:
+        """Each agent's first cluster of its route (:func:`route.plan_routes`); agents left
+        without a route (fewer clusters than agents) help: assigned like the rest over
+        the clusters, each costing ``share_penalty`` more per agent already going there."""
+        side = cluster_side(self.params, belief)
+        cols = belief.shape[1]
+        r, c = np.divmod(front, cols)
+        keys = (r // side) * (-(-cols // side)) + c // side
+        k = np.searchsorted(present, keys)
+        k[k >= present.size] = 0
+        label = np.where(present[k] == keys, k, -1)
+        between = cluster_distances(belief, front, label, present.size)
+        service = self.params.w_pocket * np.bincount(label[label >= 0], minlength=present.size)
+        first = [current.get(a, -1) for a in agents]  # hysteresis: a UAV keeps its cluster
+        routes = plan_routes(steps, between, service, first)
+        picks = [route[0] if route else -1 for route in routes]
+        idle = [i for i, p in enumerate(picks) if p < 0]
+        if idle:
+            load = np.bincount([p for p in picks if p >= 0], minlength=present.size)
+            helping = assign_clusters(cost[idle], self.params.share_penalty, load.astype(float))
+            for i, p in zip(idle, helping, strict=True):
+                picks[i] = p
+        return picks
+
+    @staticmethod
+    def _reached(
+        view: PlannerView,
+        nav: Navigator,
+        agent: str,
+        front: np.ndarray,
+        faces: np.ndarray,
+        cols: int,
+        side: int,
+        bins: int,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The agent's reachable frontier cells in the order its search meets them, their path
+        distances and cluster keys: what ``nav.search(view, agent, 0)`` reports, read from
+        the same cached BFS tree without building the list of every goal (the navigator's
+        later search of the same step reuses that tree)."""
+        belief = view.belief
+        graph = belief.graph
+        avoid: frozenset[int] = frozenset()
+        if agent in view.refused:
+            avoid = frozenset(graph.index(c) for c in view.others(agent))
+        start = graph.index(view.positions[agent])
+        tree = belief.paths.search([start], frozenset(), 0, avoid).parent
+        assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
+        # a goal is offered at (position of its approach cell, face of that cell), as
+        # compiled.nearest_goals orders them; positions of unreached cells are huge
+        offer = tree.pos[faces] * 4 + _OPPOSITE
+        best = offer.min(axis=1)
+        reached = np.flatnonzero(best < 4 * tree.order.size)
+        rank = reached[np.argsort(best[reached])]
+        at = best[rank] // 4
+        cells = front[rank]
+        r, c = np.divmod(cells, cols)
+        return cells, tree.distances(at), (r // side) * bins + c // side
 
     def _needed(self, view: PlannerView, nav: Navigator, live_front: set[int]) -> bool:
         """A new assignment is due when some UAV has no valid route (it saw its target, was
