@@ -12,8 +12,8 @@ engine gives it. This module needs neither PettingZoo nor Gymnasium.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -96,9 +96,9 @@ class ActionPlanner(Planner):
         return None if self.follower is None else self.follower.route_of(agent)
 
 
-@dataclass(frozen=True)
-class StepOutcome:
-    """What one joint step did to the agents that were live before it.
+class StepOutcome(NamedTuple):
+    """What one joint step did to the agents that were live before it (a named tuple:
+    immutable and cheap to build at every step).
 
     ``rewards`` sums what the engine handed out in the step: the Eq. 20 value of the move and,
     for a UAV a hazard then covers, the ``-r_d`` of its failure. ``left`` maps the agents that
@@ -129,7 +129,8 @@ def _admissible_by_code() -> np.ndarray:
     return (digits == FREE)[:, cells].all(axis=2)
 
 
-_ADMISSIBLE = _admissible_by_code()
+#: int8 as the masks handed out, so a lookup is the mask itself
+_ADMISSIBLE = _admissible_by_code().view(np.int8)
 
 
 class RescueSim:
@@ -161,10 +162,16 @@ class RescueSim:
         r = self.patch_radius
         self._padded = np.full((rows + 2 * r, cols + 2 * r), BLOCKED, dtype=np.uint8)
         self._width = cols + 2 * r
-        self._flat_padded = self._padded.reshape(-1)
-        span = np.arange(-r, r + 1)
-        self._patch_offsets = span[:, None] * self._width + span[None, :]
         side = 2 * r + 1
+        flat_padded = self._padded.reshape(-1)
+        #: window k is the (side, side) patch whose first cell is padded flat cell k: a view of
+        #: the padded map, so one fancy index gathers every agent's patch
+        self._windows = np.lib.stride_tricks.as_strided(
+            flat_padded,
+            shape=(flat_padded.size - (side - 1) * (self._width + 1), side, side),
+            strides=(1, self._width, 1),
+            writeable=False,
+        )
         #: the code of an agent's 3x3 neighbourhood (see _admissible_by_code) is this weighted
         #: sum of its flattened patch
         self._code_weights = np.zeros(side * side, dtype=np.int64)
@@ -176,9 +183,9 @@ class RescueSim:
         self._step_s = self.mission.step_duration_s
         self._cells: list[Cell] = []  # every agent's cell, fleet order
         self._positions: np.ndarray | None = None
-        self._flat = np.zeros(len(self.agents_all), dtype=np.intp)  # cell in the padded map
-        self._live = np.zeros(len(self.agents_all), dtype=bool)
-        self._all_true = np.ones(len(self.agents_all), dtype=bool)
+        self._corners: list[int] = []  # first cell of every agent's patch in the padded map
+        self._live_agents: tuple[str, ...] = ()  # engine.live at the last _sync
+        self._live: np.ndarray | None = None  # live_mask(), built when asked
         self._live_flat: list[tuple[int, int]] = []  # (agent index, padded cell) of the live
         self._all_live = False
         self._padded_version = -1
@@ -224,8 +231,9 @@ class RescueSim:
         # without hazards no cell a UAV can reach is ever blocked: the check would find nothing
         if self._has_hazards and not engine.done:
             fail_in_hazards(engine, world, engine.step * self._step_s)
-        rewards = {a: self.planner.rewards.get(a, 0.0) for a in before}
-        left = {a: engine.failed[a] for a in before if a in engine.failed}
+        gained, failed = self.planner.rewards, engine.failed
+        rewards = {a: gained.get(a, 0.0) for a in before}
+        left = {a: failed[a] for a in before if a in failed} if failed else {}
         self._sync()
         done = engine.done
         return StepOutcome(rewards, left, done, done and engine.done_reason not in TERMINAL_REASONS)
@@ -244,15 +252,14 @@ class RescueSim:
         self._cells = cells = [positions[a] for a in self.agents_all]
         flat = [(c[0] + r) * width + c[1] + r for c in cells]
         self._positions = None
-        self._flat = np.array(flat, dtype=np.intp)
+        self._corners = [f - r * width - r for f in flat]
+        self._live_agents = live
+        self._live = None
         self._all_live = len(live) == len(self.agents_all)
         if self._all_live:
-            self._live = self._all_true.copy()
             self._live_flat = list(enumerate(flat))
         else:
-            in_ = [a in live for a in self.agents_all]
-            self._live = np.array(in_, dtype=bool)
-            self._live_flat = [(i, f) for i, f in enumerate(flat) if in_[i]]
+            self._live_flat = [(i, f) for i, f in enumerate(flat) if self.agents_all[i] in live]
         if engine.belief.version != self._padded_version:
             rows, cols = self.config.shape
             self._padded[r : r + rows, r : r + cols] = engine.belief.state
@@ -262,7 +269,7 @@ class RescueSim:
     def patches(self) -> np.ndarray:
         """``(agents, 2r+1, 2r+1)`` belief around every agent (row 0 = south), outside the map
         ``BLOCKED``: 0 unknown, 1 free, 2 blocked (``planning.frontier``)."""
-        return self._flat_padded.take(self._flat[:, None, None] + self._patch_offsets)
+        return self._windows[self._corners]
 
     def positions(self) -> np.ndarray:
         """``(agents, 2)`` cells of every possible agent (its last cell once it left); a new
@@ -277,6 +284,9 @@ class RescueSim:
 
     def live_mask(self) -> np.ndarray:
         """``(agents,)`` still in the mission; a new array after every step."""
+        if self._live is None:
+            live = self._live_agents
+            self._live = np.array([a in live for a in self.agents_all], dtype=bool)
         return self._live
 
     def found_victims(self) -> int:
@@ -292,18 +302,18 @@ class RescueSim:
         n = len(self.agents_all)
         mask = _ADMISSIBLE[patches.reshape(n, -1).dot(self._code_weights)]
         live_flat = self._live_flat
-        if len(live_flat) > 1:
-            action_of = self._action_of_offset
-            for i, fa in live_flat:
-                for _, fb in live_flat:
-                    k = action_of.get(fb - fa)
-                    if k:  # 0 is the agent itself
-                        mask[i, k] = False
+        action_of = self._action_of_offset
+        for x, (i, fa) in enumerate(live_flat):  # each pair once: a neighbour holds a cell
+            for j, fb in live_flat[x + 1 :]:
+                k = action_of.get(fb - fa)
+                if k is not None:
+                    mask[i, k] = 0
+                    mask[j, action_of[fa - fb]] = 0
         if not self._all_live:
-            gone = ~self._live
-            mask[gone] = False
-            mask[gone, 0] = True
-        return mask.view(np.int8)
+            gone = ~self.live_mask()
+            mask[gone] = 0
+            mask[gone, 0] = 1
+        return mask
 
 
 def check_actions(actions: Mapping[str, object], live: tuple[str, ...]) -> dict[str, int]:
@@ -311,6 +321,9 @@ def check_actions(actions: Mapping[str, object], live: tuple[str, ...]) -> dict[
     out: dict[str, int] = {}
     for agent, action in actions.items():
         if agent not in live:
+            continue
+        if type(action) is int and 0 <= action < N_ACTIONS:  # the common case, checked fast
+            out[agent] = action
             continue
         try:
             value = int(action)  # type: ignore[call-overload]

@@ -166,7 +166,7 @@ class TunnelRescueParallelEnv(ParallelEnv):
         # (n, n-1, 3): is each other UAV still in, and where relative to this one
         others = ints[b:].reshape(n, n - 1, 3)
         if not sim._all_live:
-            others *= sim._live[self._others_index][..., None]
+            others *= sim.live_mask()[self._others_index][..., None]
         obs: dict[str, dict[str, np.ndarray]] = {}
         infos: dict[str, dict[str, Any]] = {}
         index = sim._index

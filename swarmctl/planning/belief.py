@@ -73,9 +73,9 @@ class BeliefMap:
         """Apply one scan; returns the flat cells whose state changed."""
         known = self._applied.get(id(observation))
         if known is not None and known[0] is observation:
-            _, free, blocked, settled = known
-            if settled == self.version:
+            if known[3] == self.version:
                 return []
+            _, free, blocked, settled = known
             flips = settled < 0
         else:
             free, blocked = _scan_cells(observation.cell, observation.scan, self.sensor, self.shape)
@@ -123,16 +123,18 @@ class BeliefMap:
         """A move (or hold) to neighbour ``b`` is admissible on the belief: ``b`` known free and,
         for a diagonal, both side cells known free (unknown corners are not cut either)."""
         rows, cols = self.shape
-        if not (0 <= b[0] < rows and 0 <= b[1] < cols):
+        br, bc = b
+        if not (0 <= br < rows and 0 <= bc < cols):
             return False
-        dr, dc = b[0] - a[0], b[1] - a[1]
-        if abs(dr) > 1 or abs(dc) > 1:
+        ar, ac = a
+        dr, dc = br - ar, bc - ac
+        if not (-1 <= dr <= 1 and -1 <= dc <= 1):
             return False
         cells = self.cells
-        if cells[b[0] * cols + b[1]] != FREE:
+        if cells[br * cols + bc] != FREE:
             return False
         if dr and dc:
-            return cells[b[0] * cols + a[1]] == FREE and cells[a[0] * cols + b[1]] == FREE
+            return cells[br * cols + ac] == FREE and cells[ar * cols + bc] == FREE
         return True
 
     def frontier_cells(self) -> np.ndarray:

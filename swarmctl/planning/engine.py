@@ -65,9 +65,9 @@ class EngineConfig:
             raise ValueError("two agents share a start cell")
 
 
-@dataclass(frozen=True)
-class StepReport:
-    """What one joint step did: cells reached, victims found, rewards, collisions."""
+class StepReport(NamedTuple):
+    """What one joint step did: cells reached, victims found, rewards, collisions (a named
+    tuple: immutable, and built at every joint step)."""
 
     step: int
     positions: dict[str, Cell]
@@ -75,16 +75,6 @@ class StepReport:
     rewards: dict[str, float]
     wall_collisions: tuple[str, ...]
     failed: tuple[str, ...]
-
-
-class _Move(NamedTuple):
-    """One agent's move of a joint step: where it was, meant to go, and ended up (a tuple:
-    made four times per joint step, and a frozen dataclass costs twice as much to build)."""
-
-    before: Cell
-    intended: Cell
-    reached: Cell
-    revisit: bool
 
 
 #: one decision: (joint step, agent, from cell, to cell)
@@ -147,10 +137,14 @@ class MissionEngine:
         return tuple(self._trace)
 
     def view(self) -> PlannerView:
+        live, positions = self.live, self.positions
         return PlannerView(
             belief=self.belief,
-            order=self.live,
-            positions={a: self.positions[a] for a in self.live},
+            order=live,
+            # every agent live (the usual case): the same keys in the same order, copied whole
+            positions=dict(positions)
+            if len(live) == len(positions)
+            else {a: positions[a] for a in live},
             found_victims=self.found_victims,
             n_victims=self.config.n_victims,
             step=self.step,
@@ -176,82 +170,96 @@ class MissionEngine:
             raise RuntimeError("start() first")
         if self.done or not self.live:
             return {}
-        view = self.view()
-        actions = self.planner.propose(view)
+        actions = self.planner.propose(self.view())
+        live, positions = self.live, self.positions
+        allowed = self.belief.move_allowed
         proposed: dict[str, Cell] = {}
-        for a in self.live:
-            here = self.positions[a]
+        for a in live:
+            here = positions[a]
             nxt = apply_action(here, int(actions.get(a, 0)))
-            proposed[a] = nxt if self.belief.move_allowed(here, nxt) else here
-        end, refused = resolve(self.live, self.positions, proposed)
-        self._pending = {a: (self.positions[a], end[a]) for a in self.live}
+            proposed[a] = nxt if allowed(here, nxt) else here
+        end, refused = resolve(live, positions, proposed)
         self._refused = frozenset(refused)
         for a in refused:
             self.collisions += 1
             self.collisions_by_agent[a] += 1
-        for a in self.live:
-            self._trace.append((self.step, a, self.positions[a], end[a]))
-        return dict(end)
+        pending = self._pending = {}
+        record = self._trace.append
+        step = self.step
+        for a in live:
+            move = pending[a] = (positions[a], end[a])
+            record((step, a, *move))
+        return end
 
     def advance(self, observations: Mapping[str, Observation]) -> StepReport:
         """Integrate the perception at the cells reached, score the step, learn, check done.
 
         One joint step in named parts, each over the agents in fleet order: :meth:`_move`
-        (where each one is now), :meth:`_resolve` (moves the truth did not execute),
-        :meth:`_observe` (belief and victims), :meth:`_drain_battery` and :meth:`_score`
-        (Eq. 20); then the planner learns from the rewards.
+        (where each one is now, and which moves the truth did not execute), :meth:`_observe`
+        (belief and victims), :meth:`_drain_battery` and :meth:`_score` (Eq. 20); then the
+        planner learns from the rewards.
         """
         if not self._pending:
             raise RuntimeError("decide() before advance()")
         pending, self._pending = self._pending, {}
-        missing = [a for a in self.live if a in pending and a not in observations]
+        agents = [a for a in self.live if a in pending]
+        missing = [a for a in agents if a not in observations]
         if missing:
             raise ValueError(
                 f"advance() needs an observation of every live agent, missing {missing}"
             )
         self.step += 1
-        agents = [a for a in self.live if a in pending]
-        moves = {a: self._move(a, pending[a], observations[a]) for a in agents}
-        walls = self._resolve(moves)
-        found = {a: self._observe(a, observations[a]) for a in agents}
+        perceived = [observations[a] for a in agents]
+        walls, revisits = self._move(agents, pending, perceived)
+        found = [self._observe(a, obs) for a, obs in zip(agents, perceived, strict=True)]
         depleted = self._drain_battery(agents)
-        rewards = self._score(moves, walls, found, depleted)
+        rewards = self._score(agents, walls, revisits, found, depleted)
         self.planner.learn(self.view(), rewards, frozenset(depleted))
         self._check_done()
-        new_victims = {v: a for a in agents for v in found[a]}
+        new_victims = {v: a for a, cells in zip(agents, found, strict=True) for v in cells}
         return StepReport(
             self.step, dict(self.positions), new_victims, rewards, tuple(walls), tuple(depleted)
         )
 
-    def _move(self, agent: str, pending: tuple[Cell, Cell], obs: Observation) -> _Move:
-        """The agent is where its perception says; a move into a visited cell is a revisit."""
-        before, intended = pending
-        reached = (int(obs.cell[0]), int(obs.cell[1]))
-        moved = reached != before
-        revisit = moved and reached in self._visited
-        if moved:
-            self.moves_by_agent[agent] += 1
-            if revisit:
-                self.revisits += 1
-                self.revisits_by_agent[agent] += 1
-            self._visited.add(reached)
-        self.positions[agent] = reached
-        return _Move(before, intended, reached, revisit)
-
-    def _resolve(self, moves: Mapping[str, _Move]) -> list[str]:
-        """Agents whose move the truth did not execute (an unseen wall): counted as collisions
-        and handed to the planner as ``collided`` at the next decision."""
-        walls = [a for a, m in moves.items() if m.intended != m.before and m.reached != m.intended]
-        for a in walls:
-            self.collisions += 1
-            self.collisions_by_agent[a] += 1
+    def _move(
+        self,
+        agents: list[str],
+        pending: Mapping[str, tuple[Cell, Cell]],
+        perceived: list[Observation],
+    ) -> tuple[list[str], list[str]]:
+        """Every agent is where its perception says; a move into a visited cell is a revisit.
+        Returns the agents whose move the truth did not execute (an unseen wall: counted as
+        collisions and handed to the planner as ``collided`` at the next decision) and the
+        agents that revisited."""
+        positions, visited = self.positions, self._visited
+        walls: list[str] = []
+        revisits: list[str] = []
+        for a, obs in zip(agents, perceived, strict=True):
+            before, intended = pending[a]
+            cell = obs.cell
+            reached = (int(cell[0]), int(cell[1]))
+            if reached != before:
+                self.moves_by_agent[a] += 1
+                if reached in visited:
+                    self.revisits += 1
+                    self.revisits_by_agent[a] += 1
+                    revisits.append(a)
+                else:
+                    visited.add(reached)
+            if intended != before and reached != intended:
+                walls.append(a)
+                self.collisions += 1
+                self.collisions_by_agent[a] += 1
+            positions[a] = reached
         self._collided = frozenset(walls)
-        return walls
+        return walls, revisits
 
     def _drain_battery(self, agents: list[str]) -> list[str]:
         """Agents whose battery ran out with this move: they fail and leave."""
         limit = self.config.battery_steps
-        depleted = [a for a in agents if limit is not None and self.moves_by_agent[a] >= limit]
+        if limit is None:
+            return []
+        depleted = [a for a in agents if self.moves_by_agent[a] >= limit]
         for a in depleted:
             self._leave(a)
             self.failed[a] = "battery depleted"
@@ -259,21 +267,23 @@ class MissionEngine:
 
     def _score(
         self,
-        moves: Mapping[str, _Move],
+        agents: list[str],
         walls: list[str],
-        found: Mapping[str, list[Cell]],
+        revisits: list[str],
+        found: list[list[Cell]],
         depleted: list[str],
     ) -> dict[str, float]:
         """Eq. 20 for every agent that moved this step."""
+        params, refused = self.config.reward, self._refused
         return {
             a: step_reward(
-                self.config.reward,
+                params,
                 failed=a in depleted,
-                new_victims=len(found[a]),
-                refused=a in self._refused or a in walls,
-                revisit=m.revisit,
+                new_victims=len(cells),
+                refused=a in refused or a in walls,
+                revisit=a in revisits,
             )
-            for a, m in moves.items()
+            for a, cells in zip(agents, found, strict=True)
         }
 
     # ----------------------------------------------------------------- faults

@@ -18,21 +18,13 @@ def _crosses(a0: Cell, a1: Cell, b0: Cell, b1: Cell) -> bool:
     """True for a swap, or two diagonals crossing the same 2x2 square."""
     if a1 == b0 and b1 == a0:
         return True
-    if a0 == a1 or b0 == b1:
-        return False
-    da = (a1[0] - a0[0], a1[1] - a0[1])
-    db = (b1[0] - b0[0], b1[1] - b0[1])
-    if not (da[0] and da[1] and db[0] and db[1]):
-        return False
+    if a0[0] == a1[0] or a0[1] == a1[1] or b0[0] == b1[0] or b0[1] == b1[1]:
+        return False  # a hold or a straight move crosses nothing but in a swap
     return (
         (a0[0], a1[1]) == b0
         and (a1[0], a0[1]) == b1
         or (a1[0], a0[1]) == b0
-        and (
-            a0[0],
-            a1[1],
-        )
-        == b1
+        and (a0[0], a1[1]) == b1
     )
 
 
@@ -49,24 +41,24 @@ def resolve(
     changed = True
     while changed:
         changed = False
-        taken: dict[Cell, str] = {}
         # holders first: a UAV that does not move owns its cell whatever its priority
-        for a in order:
-            if end[a] == current[a]:
-                taken[end[a]] = a
-        kept: list[str] = []
-        for a in order:
-            if end[a] == current[a]:
+        taken = {cell for a, cell in end.items() if cell == current[a]}
+        kept: list[tuple[Cell, Cell]] = []  # (from, to) of the moves granted so far
+        for a, cell in end.items():
+            here = current[a]
+            if cell == here:
                 continue
-            cell = end[a]
-            clash = cell in taken or any(
-                _crosses(current[a], cell, current[b], end[b]) for b in kept
-            )
+            clash = cell in taken
+            if not clash:
+                for b0, b1 in kept:
+                    if _crosses(here, cell, b0, b1):
+                        clash = True
+                        break
             if clash:
-                end[a] = current[a]
+                end[a] = here
                 refused.add(a)
                 changed = True
                 break
-            taken[cell] = a
-            kept.append(a)
+            taken.add(cell)
+            kept.append((here, cell))
     return end, refused

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from swarmctl.planning.belief import BeliefMap
 from swarmctl.wire.grid import Cell
 
 
-@dataclass(frozen=True)
-class PlannerView:
+class PlannerView(NamedTuple):
     """The engine's state at one decision (Eq. 18's observation, for every live agent).
+
+    Immutable; a named tuple because the engine builds two per joint step and a frozen
+    dataclass costs several times as much to build.
 
     Attributes:
         belief: the shared map (planners may only add to ``belief.blacklist``).

@@ -82,6 +82,8 @@ class World:
 
     def blocked_at(self, t_s: float) -> np.ndarray:
         """Walls, collapsed and burning cells at ``t_s``: one read-only array per map version."""
+        if self._static:
+            return self.blocked
         return self._blocked_version(self.hazards.version_at(t_s))
 
     def _blocked_version(self, version: int) -> np.ndarray:
@@ -105,12 +107,16 @@ class World:
 
         Cached per (cell, map version, sensor, range scale); equal calls return the same object.
         """
+        last_version, last_sensor, last_scale, table = self._last_table
         if self._static:  # the hazard queries below would answer (0, 1.0) every time
+            if sensor is last_sensor:
+                obs = table.get(cell)
+                if obs is not None:
+                    return obs
             version, scale = 0, 1.0
         else:
             version = self.hazards.version_at(t_s)
             scale = self.hazards.range_scale_at(cell, t_s)
-        last_version, last_sensor, last_scale, table = self._last_table
         if sensor is not last_sensor or version != last_version or scale != last_scale:
             table = self._observations.setdefault((version, sensor, scale), {})
             self._last_table = (version, sensor, scale, table)
