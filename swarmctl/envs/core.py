@@ -131,6 +131,8 @@ def _admissible_by_code() -> np.ndarray:
 
 #: int8 as the masks handed out, so a lookup is the mask itself
 _ADMISSIBLE = _admissible_by_code().view(np.int8)
+#: the mask of an agent no longer live
+_STAY_ONLY = np.eye(1, N_ACTIONS, dtype=np.int8)[0]
 
 
 class RescueSim:
@@ -186,8 +188,9 @@ class RescueSim:
         self._corners: list[int] = []  # first cell of every agent's patch in the padded map
         self._live_agents: tuple[str, ...] = ()  # engine.live at the last _sync
         self._live: np.ndarray | None = None  # live_mask(), built when asked
-        self._live_flat: list[tuple[int, int]] = []  # (agent index, padded cell) of the live
-        self._all_live = False
+        #: (agent index, patch corner) of the live agents
+        self._live_corners: list[tuple[int, int]] = []
+        self._gone: list[int] = []  # fleet indices of the agents that left
         self._padded_version = -1
 
     # ----------------------------------------------------------------- dynamics
@@ -244,24 +247,29 @@ class RescueSim:
         return self.engine
 
     def _sync(self) -> None:
-        """Fresh position, live and flat-cell arrays (so arrays handed out before stay as they
-        were) and the padded belief when it changed."""
+        """This step's cells, patch corners and live agents (the position and live arrays are
+        built anew when asked, so arrays handed out before stay as they were) and the padded
+        belief when it changed."""
         engine = self._require()
         positions, live = engine.positions, engine.live
-        r, width = self.patch_radius, self._width
+        width = self._width
         self._cells = cells = [positions[a] for a in self.agents_all]
-        flat = [(c[0] + r) * width + c[1] + r for c in cells]
+        # (row, col) in the map is (row + r, col + r) in the padded map, whose patch starts at
+        # (row, col)
+        self._corners = corners = [row * width + col for row, col in cells]
         self._positions = None
-        self._corners = [f - r * width - r for f in flat]
         self._live_agents = live
         self._live = None
-        self._all_live = len(live) == len(self.agents_all)
-        if self._all_live:
-            self._live_flat = list(enumerate(flat))
+        if len(live) == len(self.agents_all):
+            self._live_corners = list(enumerate(corners))
+            self._gone = []
         else:
-            self._live_flat = [(i, f) for i, f in enumerate(flat) if self.agents_all[i] in live]
+            agents = self.agents_all
+            self._live_corners = [(i, f) for i, f in enumerate(corners) if agents[i] in live]
+            self._gone = [i for i, a in enumerate(agents) if a not in live]
         if engine.belief.version != self._padded_version:
             rows, cols = self.config.shape
+            r = self.patch_radius
             self._padded[r : r + rows, r : r + cols] = engine.belief.state
             self._padded_version = engine.belief.version
 
@@ -289,6 +297,10 @@ class RescueSim:
             self._live = np.array([a in live for a in self.agents_all], dtype=bool)
         return self._live
 
+    def gone(self) -> list[int]:
+        """Fleet indices of the agents no longer in the mission (empty while all fly)."""
+        return self._gone
+
     def found_victims(self) -> int:
         return len(self._require().found_victims)
 
@@ -301,18 +313,16 @@ class RescueSim:
             patches = self.patches()
         n = len(self.agents_all)
         mask = _ADMISSIBLE[patches.reshape(n, -1).dot(self._code_weights)]
-        live_flat = self._live_flat
+        live = self._live_corners
         action_of = self._action_of_offset
-        for x, (i, fa) in enumerate(live_flat):  # each pair once: a neighbour holds a cell
-            for j, fb in live_flat[x + 1 :]:
+        for x, (i, fa) in enumerate(live):  # each pair once: a neighbour holds a cell
+            for j, fb in live[x + 1 :]:
                 k = action_of.get(fb - fa)
                 if k is not None:
                     mask[i, k] = 0
                     mask[j, action_of[fa - fb]] = 0
-        if not self._all_live:
-            gone = ~self.live_mask()
-            mask[gone] = 0
-            mask[gone, 0] = 1
+        for i in self._gone:
+            mask[i] = _STAY_ONLY
         return mask
 
 

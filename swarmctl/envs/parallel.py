@@ -69,6 +69,8 @@ class TunnelRescueParallelEnv(ParallelEnv):
         self._others_index = np.array(
             [[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp
         ).reshape(n, n - 1)
+        #: UAV j -> (observing agents, their "others" row) where it appears
+        self._seen_by = [np.nonzero(self._others_index == j) for j in range(n)]
         # cell, victims and others of every agent are linear in (cells, found, victims, 1):
         # one matrix product gives them all. "others" of agent i for UAV j: (present,
         # row_j - row_i, col_j - col_i).
@@ -165,8 +167,8 @@ class TunnelRescueParallelEnv(ParallelEnv):
         victims = ints[a:b].reshape(n, 2)  # a row per agent, none shared
         # (n, n-1, 3): is each other UAV still in, and where relative to this one
         others = ints[b:].reshape(n, n - 1, 3)
-        if not sim._all_live:
-            others *= sim.live_mask()[self._others_index][..., None]
+        for j in sim.gone():  # a UAV that left is all zeros in the others' observations
+            others[self._seen_by[j]] = 0
         obs: dict[str, dict[str, np.ndarray]] = {}
         infos: dict[str, dict[str, Any]] = {}
         index = sim._index

@@ -23,10 +23,12 @@ _APPLIED_LIMIT = 1 << 12
 
 
 @lru_cache(maxsize=1 << 16)
-def _scan_cells(
+def scan_cells(
     cell: Cell, scan: Scan, sensor: SensorModel, shape: tuple[int, int]
 ) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """Flat indices of the cells a scan shows free and blocked."""
+    """Flat indices (``row * cols + col``, ascending) of the cells a scan shows free and
+    blocked. Cached: bench's World asks it which cells a new scan shows (for the victims in
+    them) just before the belief integrates the same scan."""
     free, blocked = observed_cells(cell, scan, sensor, shape)
     cols = shape[1]
     return (
@@ -78,7 +80,7 @@ class BeliefMap:
             _, free, blocked, settled = known
             flips = settled < 0
         else:
-            free, blocked = _scan_cells(observation.cell, observation.scan, self.sensor, self.shape)
+            free, blocked = scan_cells(observation.cell, observation.scan, self.sensor, self.shape)
             # a cell both free and blocked flips at every integration: never a no-op
             flips = not set(free).isdisjoint(blocked)
             if len(self._applied) >= _APPLIED_LIMIT:  # fly: a new object per scan

@@ -108,6 +108,18 @@ class MissionEngine:
         self._collided: frozenset[str] = frozenset()
         self._started = False
         self._reachable_key: tuple[int, int, tuple[str, ...]] | None = None
+        #: Eq. 20 of a step that found no victim, indexed by failed * 4 + refused * 2 + revisit:
+        #: step_reward's own answers, asked once, so scoring a step is mostly table lookups
+        self._plain_rewards = tuple(
+            step_reward(
+                config.reward,
+                failed=bool(k & 4),
+                new_victims=0,
+                refused=bool(k & 2),
+                revisit=bool(k & 1),
+            )
+            for k in range(8)
+        )
 
     # ----------------------------------------------------------------- views
     @property
@@ -138,18 +150,18 @@ class MissionEngine:
 
     def view(self) -> PlannerView:
         live, positions = self.live, self.positions
+        # every agent live (the usual case): the same keys in the same order, copied whole
+        here = dict(positions) if len(live) == len(positions) else {a: positions[a] for a in live}
+        # positional: twice per joint step, and keywords cost a third more
         return PlannerView(
-            belief=self.belief,
-            order=live,
-            # every agent live (the usual case): the same keys in the same order, copied whole
-            positions=dict(positions)
-            if len(live) == len(positions)
-            else {a: positions[a] for a in live},
-            found_victims=self.found_victims,
-            n_victims=self.config.n_victims,
-            step=self.step,
-            refused=self._refused,
-            collided=self._collided,
+            self.belief,
+            live,
+            here,
+            self.found_victims,
+            self.config.n_victims,
+            self.step,
+            self._refused,
+            self._collided,
         )
 
     # ----------------------------------------------------------------- loop
@@ -274,17 +286,17 @@ class MissionEngine:
         depleted: list[str],
     ) -> dict[str, float]:
         """Eq. 20 for every agent that moved this step."""
-        params, refused = self.config.reward, self._refused
-        return {
-            a: step_reward(
-                params,
-                failed=a in depleted,
-                new_victims=len(cells),
-                refused=a in refused or a in walls,
-                revisit=a in revisits,
-            )
-            for a, cells in zip(agents, found, strict=True)
-        }
+        params, refused, plain = self.config.reward, self._refused, self._plain_rewards
+        rewards: dict[str, float] = {}
+        for a, cells in zip(agents, found, strict=True):
+            failed, held, revisit = a in depleted, a in refused or a in walls, a in revisits
+            if cells:
+                rewards[a] = step_reward(
+                    params, failed=failed, new_victims=len(cells), refused=held, revisit=revisit
+                )
+            else:
+                rewards[a] = plain[failed * 4 + held * 2 + revisit]
+        return rewards
 
     # ----------------------------------------------------------------- faults
     def fail(self, agent: str, reason: str) -> None:

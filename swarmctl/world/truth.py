@@ -10,9 +10,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from swarmctl.planning.belief import scan_cells
 from swarmctl.planning.paths import UNREACHABLE, distance_field
 from swarmctl.wire.grid import Cell, in_bounds
-from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells, scan
+from swarmctl.wire.sensor import Observation, Scan, SensorModel, scan
 from swarmctl.world.hazards import Hazard, HazardSchedule
 
 
@@ -60,7 +61,7 @@ class World:
             0.0,
             {},
         )
-        self._scans: dict[tuple[Cell, int, SensorModel, float], tuple[Scan, frozenset[Cell]]] = {}
+        self._scans: dict[tuple[Cell, int, SensorModel, float], tuple[Scan, frozenset[int]]] = {}
 
     def __getstate__(self) -> dict[str, object]:
         """Pickle without the caches (bench ships worlds to worker processes)."""
@@ -123,21 +124,23 @@ class World:
         obs = table.get(cell)
         if obs is None:
             s, seen = self._scan((cell, version, sensor, scale), self._blocked_version(version))
-            victims = tuple(v for v in self.victims if v in seen)
+            cols = self.shape[1]
+            victims = tuple(v for v in self.victims if v[0] * cols + v[1] in seen)
             obs = Observation(cell=(int(cell[0]), int(cell[1])), scan=s, victims=victims)
             table[cell] = obs
         return obs
 
     def _scan(
         self, key: tuple[Cell, int, SensorModel, float], blocked: np.ndarray
-    ) -> tuple[Scan, frozenset[Cell]]:
-        """The range scan at ``key``'s cell and the free cells it shows (cached, victim-free)."""
+    ) -> tuple[Scan, frozenset[int]]:
+        """The range scan at ``key``'s cell and the flat indices of the free cells it shows
+        (cached, victim-free)."""
         cached = self._scans.get(key)
         if cached is None:
             cell, _, sensor, scale = key
             s = scan(blocked, cell, sensor, scale)
-            free, _ = observed_cells(cell, s, sensor, self.shape)
-            cached = (s, frozenset((int(r), int(c)) for r, c in free))
+            free, _ = scan_cells((int(cell[0]), int(cell[1])), s, sensor, self.shape)
+            cached = (s, frozenset(free))
             self._scans[key] = cached
         return cached
 
