@@ -3,11 +3,13 @@ core (this process; nothing here uses threads).
 
     python benchmarks/bench_env.py [--kind maze|roadmap] [--steps 20000] [--repeats 5]
 
-A random agent (uniform over the 9 actions, numpy generator seeded 0) steps the environment,
-resetting it whenever the mission ends; each repeat times ``--steps`` joint steps. Side by side
-in the same run, the same actions drive ``RescueSim.step`` alone (the bench's engine and truth,
-no observations), so the cost of the observations and the PettingZoo dictionaries is the ratio
-of the two. Prints medians over the repeats, per wall-clock second and per second of this
+A random agent (uniform over the 9 actions, drawn up front as Python ints from a numpy
+generator seeded with the repeat's index) steps the environment, resetting it whenever the
+mission ends; each repeat times ``--steps`` joint steps. Side by side in the same run, the same
+actions drive ``RescueSim.step`` alone (the bench's engine and truth, no observations), so the
+cost of the observations and the PettingZoo dictionaries is the ratio of the two (an upper
+bound: the second loop retraces the first one's path, so it finds every scan of the world
+already cached). Prints medians over the repeats, per wall-clock second and per second of this
 process's CPU time (on a machine shared with other jobs the wall figure also counts the time
 the process waited for a core; the CPU figure is what one core does). Target: >= 20,000
 joint steps/s (wall clock).
@@ -37,7 +39,9 @@ def _time_env(
     """Joint steps per wall-clock second and per CPU second over ``steps`` steps (resets,
     which are rare, included)."""
     rng = np.random.default_rng(seed)
-    actions = rng.integers(9, size=(steps, UAVS))
+    # drawn up front as Python ints: the loop times the environment, not numpy's scalar
+    # indexing in the agent
+    actions = rng.integers(9, size=(steps, UAVS)).tolist()
     env.reset(seed=seed)
     agents = env.possible_agents
     sim = env.sim
@@ -46,7 +50,7 @@ def _time_env(
         if not env.agents:
             env.reset()
         row = actions[k]
-        chosen = {a: int(row[i]) for i, a in enumerate(agents) if a in env.agents}
+        chosen = {a: row[i] for i, a in enumerate(agents) if a in env.agents}
         if observe:
             env.step(chosen)
         else:
