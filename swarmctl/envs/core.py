@@ -11,7 +11,7 @@ engine gives it. This module needs neither PettingZoo nor Gymnasium.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import NamedTuple
 
@@ -80,8 +80,9 @@ class ActionPlanner(Planner):
     def learn(
         self, view: PlannerView, rewards: Mapping[str, float], terminal: frozenset[str]
     ) -> None:
+        gained = self.rewards
         for agent, r in rewards.items():
-            self.rewards[agent] = self.rewards.get(agent, 0.0) + r
+            gained[agent] = gained.get(agent, 0.0) + r
         if self.follower is not None:
             self.follower.learn(view, rewards, terminal)
 
@@ -326,7 +327,7 @@ class RescueSim:
         return mask
 
 
-def check_actions(actions: Mapping[str, object], live: tuple[str, ...]) -> dict[str, int]:
+def check_actions(actions: Mapping[str, object], live: Collection[str]) -> dict[str, int]:
     """Actions as ints in ``0..8`` for live agents; anything else is a ValueError naming it."""
     out: dict[str, int] = {}
     for agent, action in actions.items():

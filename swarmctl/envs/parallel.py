@@ -141,15 +141,16 @@ class TunnelRescueParallelEnv(ParallelEnv):
         before = list(self.agents)
         if not before:
             return {}, {}, {}, {}, {}
-        outcome = self.sim.step(check_actions(actions, tuple(before)))
+        outcome = self.sim.step(check_actions(actions, before))
         obs, infos = self._observe(before)
-        terminations = {a: a in outcome.left for a in before}
+        left = outcome.left
+        terminations = {a: a in left for a in before} if left else dict.fromkeys(before, False)
         truncations = dict.fromkeys(before, False)
         if outcome.done:
             for a in before:
-                if a not in outcome.left:
+                if a not in left:
                     (truncations if outcome.truncated else terminations)[a] = True
-        for a, reason in outcome.left.items():
+        for a, reason in left.items():
             infos[a]["left"] = reason
         self.agents = list(self.sim.live)
         return obs, outcome.rewards, terminations, truncations, infos

@@ -244,6 +244,7 @@ class MissionEngine:
         collisions and handed to the planner as ``collided`` at the next decision) and the
         agents that revisited."""
         positions, visited = self.positions, self._visited
+        moves, revisits_of = self.moves_by_agent, self.revisits_by_agent
         walls: list[str] = []
         revisits: list[str] = []
         for a, obs in zip(agents, perceived, strict=True):
@@ -251,18 +252,18 @@ class MissionEngine:
             cell = obs.cell
             reached = (int(cell[0]), int(cell[1]))
             if reached != before:
-                self.moves_by_agent[a] += 1
+                moves[a] += 1
                 if reached in visited:
-                    self.revisits += 1
-                    self.revisits_by_agent[a] += 1
+                    revisits_of[a] += 1
                     revisits.append(a)
                 else:
                     visited.add(reached)
             if intended != before and reached != intended:
                 walls.append(a)
-                self.collisions += 1
                 self.collisions_by_agent[a] += 1
             positions[a] = reached
+        self.revisits += len(revisits)
+        self.collisions += len(walls)
         self._collided = frozenset(walls)
         return walls, revisits
 
@@ -341,8 +342,11 @@ class MissionEngine:
     def _observe(self, agent: str, obs: Observation) -> list[Cell]:
         """Integrate one perception into the shared belief; the victims it found first (credited
         to ``agent`` at this step, so a victim two UAVs see counts once)."""
-        self.belief.integrate(obs)
-        self.belief.blacklist_unobservable(self.positions[agent])
+        belief = self.belief
+        belief.integrate(obs)
+        belief.blacklist_unobservable(self.positions[agent])
+        if not obs.victims:
+            return []
         found = []
         for v in obs.victims:
             v = (int(v[0]), int(v[1]))
