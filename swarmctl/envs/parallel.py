@@ -13,6 +13,7 @@ is terminated and leaves ``agents``; the mission's end terminates the rest (or t
 from __future__ import annotations
 
 from collections.abc import Mapping
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -160,8 +161,7 @@ class TunnelRescueParallelEnv(ParallelEnv):
         patches = sim.patches()
         masks = sim.action_masks(patches)
         n = len(sim.agents_all)
-        given = [x for cell in sim.cells() for x in cell]
-        given += (sim.found_victims(), sim.n_victims, 1)
+        given = [*chain.from_iterable(sim.cells()), sim.found_victims(), sim.n_victims, 1]
         ints = self._int_matrix @ np.array(given, dtype=np.int64)
         a, b = self._int_splits
         pos = ints[:a].reshape(n, 2)

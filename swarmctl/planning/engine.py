@@ -215,13 +215,14 @@ class MissionEngine:
             raise RuntimeError("decide() before advance()")
         pending, self._pending = self._pending, {}
         agents = [a for a in self.live if a in pending]
-        missing = [a for a in agents if a not in observations]
-        if missing:
+        try:
+            perceived = [observations[a] for a in agents]
+        except KeyError:
+            missing = [a for a in agents if a not in observations]
             raise ValueError(
                 f"advance() needs an observation of every live agent, missing {missing}"
-            )
+            ) from None
         self.step += 1
-        perceived = [observations[a] for a in agents]
         walls, revisits = self._move(agents, pending, perceived)
         found = [self._observe(a, obs) for a, obs in zip(agents, perceived, strict=True)]
         depleted = self._drain_battery(agents)
