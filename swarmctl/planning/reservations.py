@@ -36,29 +36,37 @@ def resolve(
     Guarantees: end cells are pairwise distinct (given distinct current cells), no two agents
     swap or cross, and an agent only ever keeps its proposal or its current cell.
     """
-    end = {a: proposed.get(a, current[a]) for a in order}
+    end: dict[str, Cell] = {}
+    # holders first: a UAV that does not move owns its cell whatever its priority
+    holders: set[Cell] = set()
+    for a in order:
+        here = current[a]
+        end[a] = cell = proposed.get(a, here)
+        if cell == here:
+            holders.add(here)
     refused: set[str] = set()
-    changed = True
-    while changed:
-        changed = False
-        # holders first: a UAV that does not move owns its cell whatever its priority
-        taken = {cell for a, cell in end.items() if cell == current[a]}
+    while True:  # a pass per refusal: the refused UAV holds, and its cell may refuse another
+        taken = set(holders)
         kept: list[tuple[Cell, Cell]] = []  # (from, to) of the moves granted so far
+        loser = None
         for a, cell in end.items():
             here = current[a]
             if cell == here:
                 continue
-            clash = cell in taken
-            if not clash:
-                for b0, b1 in kept:
-                    if _crosses(here, cell, b0, b1):
-                        clash = True
-                        break
-            if clash:
-                end[a] = here
-                refused.add(a)
-                changed = True
+            if cell in taken:
+                loser = a
+                break
+            for b0, b1 in kept:
+                if _crosses(here, cell, b0, b1):
+                    loser = a
+                    break
+            if loser is not None:
                 break
             taken.add(cell)
             kept.append((here, cell))
-    return end, refused
+        if loser is None:
+            return end, refused
+        here = current[loser]
+        end[loser] = here
+        refused.add(loser)
+        holders.add(here)
