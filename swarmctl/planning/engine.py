@@ -199,8 +199,9 @@ class MissionEngine:
         record = self._trace.append
         step = self.step
         for a in live:
-            move = pending[a] = (positions[a], end[a])
-            record((step, a, *move))
+            here, to = positions[a], end[a]
+            pending[a] = (here, to)
+            record((step, a, here, to))
         return end
 
     def advance(self, observations: Mapping[str, Observation]) -> StepReport:
