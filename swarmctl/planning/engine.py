@@ -152,7 +152,7 @@ class MissionEngine:
         live, positions = self.live, self.positions
         # every agent live (the usual case): the same keys in the same order, copied whole
         here = dict(positions) if len(live) == len(positions) else {a: positions[a] for a in live}
-        # positional: twice per joint step, and keywords cost a third more
+        # positional: built twice per joint step, and keywords double the cost
         return PlannerView(
             self.belief,
             live,
