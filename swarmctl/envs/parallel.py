@@ -13,6 +13,7 @@ is terminated and leaves ``agents``; the mission's end terminates the rest (or t
 from __future__ import annotations
 
 from collections.abc import Mapping
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +70,8 @@ class TunnelRescueParallelEnv(ParallelEnv):
         self._others_index = np.array(
             [[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp
         ).reshape(n, n - 1)
+        #: UAV j -> (observing agents, their "others" row) where it appears
+        self._seen_by = [np.nonzero(self._others_index == j) for j in range(n)]
         # cell, victims and others of every agent are linear in (cells, found, victims, 1):
         # one matrix product gives them all. "others" of agent i for UAV j: (present,
         # row_j - row_i, col_j - col_i).
@@ -139,15 +142,16 @@ class TunnelRescueParallelEnv(ParallelEnv):
         before = list(self.agents)
         if not before:
             return {}, {}, {}, {}, {}
-        outcome = self.sim.step(check_actions(actions, tuple(before)))
+        outcome = self.sim.step(check_actions(actions, before))
         obs, infos = self._observe(before)
-        terminations = {a: a in outcome.left for a in before}
+        left = outcome.left
+        terminations = {a: a in left for a in before} if left else dict.fromkeys(before, False)
         truncations = dict.fromkeys(before, False)
         if outcome.done:
             for a in before:
-                if a not in outcome.left:
+                if a not in left:
                     (truncations if outcome.truncated else terminations)[a] = True
-        for a, reason in outcome.left.items():
+        for a, reason in left.items():
             infos[a]["left"] = reason
         self.agents = list(self.sim.live)
         return obs, outcome.rewards, terminations, truncations, infos
@@ -157,16 +161,15 @@ class TunnelRescueParallelEnv(ParallelEnv):
         patches = sim.patches()
         masks = sim.action_masks(patches)
         n = len(sim.agents_all)
-        given = [x for cell in sim.cells() for x in cell]
-        given += (sim.found_victims(), sim.n_victims, 1)
+        given = [*chain.from_iterable(sim.cells()), sim.found_victims(), sim.n_victims, 1]
         ints = self._int_matrix @ np.array(given, dtype=np.int64)
         a, b = self._int_splits
         pos = ints[:a].reshape(n, 2)
         victims = ints[a:b].reshape(n, 2)  # a row per agent, none shared
         # (n, n-1, 3): is each other UAV still in, and where relative to this one
         others = ints[b:].reshape(n, n - 1, 3)
-        if not sim._all_live:
-            others *= sim._live[self._others_index][..., None]
+        for j in sim.gone():  # a UAV that left is all zeros in the others' observations
+            others[self._seen_by[j]] = 0
         obs: dict[str, dict[str, np.ndarray]] = {}
         infos: dict[str, dict[str, Any]] = {}
         index = sim._index

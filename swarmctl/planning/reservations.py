@@ -18,21 +18,13 @@ def _crosses(a0: Cell, a1: Cell, b0: Cell, b1: Cell) -> bool:
     """True for a swap, or two diagonals crossing the same 2x2 square."""
     if a1 == b0 and b1 == a0:
         return True
-    if a0 == a1 or b0 == b1:
-        return False
-    da = (a1[0] - a0[0], a1[1] - a0[1])
-    db = (b1[0] - b0[0], b1[1] - b0[1])
-    if not (da[0] and da[1] and db[0] and db[1]):
-        return False
+    if a0[0] == a1[0] or a0[1] == a1[1] or b0[0] == b1[0] or b0[1] == b1[1]:
+        return False  # a hold or a straight move crosses nothing but in a swap
     return (
         (a0[0], a1[1]) == b0
         and (a1[0], a0[1]) == b1
         or (a1[0], a0[1]) == b0
-        and (
-            a0[0],
-            a1[1],
-        )
-        == b1
+        and (a0[0], a1[1]) == b1
     )
 
 
@@ -44,29 +36,37 @@ def resolve(
     Guarantees: end cells are pairwise distinct (given distinct current cells), no two agents
     swap or cross, and an agent only ever keeps its proposal or its current cell.
     """
-    end = {a: proposed.get(a, current[a]) for a in order}
+    end: dict[str, Cell] = {}
+    # holders first: a UAV that does not move owns its cell whatever its priority
+    holders: set[Cell] = set()
+    for a in order:
+        here = current[a]
+        end[a] = cell = proposed.get(a, here)
+        if cell == here:
+            holders.add(here)
     refused: set[str] = set()
-    changed = True
-    while changed:
-        changed = False
-        taken: dict[Cell, str] = {}
-        # holders first: a UAV that does not move owns its cell whatever its priority
-        for a in order:
-            if end[a] == current[a]:
-                taken[end[a]] = a
-        kept: list[str] = []
-        for a in order:
-            if end[a] == current[a]:
+    while True:  # a pass per refusal: the refused UAV holds, and its cell may refuse another
+        taken = set(holders)
+        kept: list[tuple[Cell, Cell]] = []  # (from, to) of the moves granted so far
+        loser = None
+        for a, cell in end.items():
+            here = current[a]
+            if cell == here:
                 continue
-            cell = end[a]
-            clash = cell in taken or any(
-                _crosses(current[a], cell, current[b], end[b]) for b in kept
-            )
-            if clash:
-                end[a] = current[a]
-                refused.add(a)
-                changed = True
+            if cell in taken:
+                loser = a
                 break
-            taken[cell] = a
-            kept.append(a)
-    return end, refused
+            for b0, b1 in kept:
+                if _crosses(here, cell, b0, b1):
+                    loser = a
+                    break
+            if loser is not None:
+                break
+            taken.add(cell)
+            kept.append((here, cell))
+        if loser is None:
+            return end, refused
+        here = current[loser]
+        end[loser] = here
+        refused.add(loser)
+        holders.add(here)

@@ -10,9 +10,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from swarmctl.planning.belief import scan_cells
 from swarmctl.planning.paths import UNREACHABLE, distance_field
 from swarmctl.wire.grid import Cell, in_bounds
-from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells, scan
+from swarmctl.wire.sensor import Observation, Scan, SensorModel, scan
 from swarmctl.world.hazards import Hazard, HazardSchedule
 
 
@@ -60,7 +61,7 @@ class World:
             0.0,
             {},
         )
-        self._scans: dict[tuple[Cell, int, SensorModel, float], tuple[Scan, frozenset[Cell]]] = {}
+        self._scans: dict[tuple[Cell, int, SensorModel, float], tuple[Scan, frozenset[int]]] = {}
 
     def __getstate__(self) -> dict[str, object]:
         """Pickle without the caches (bench ships worlds to worker processes)."""
@@ -82,6 +83,8 @@ class World:
 
     def blocked_at(self, t_s: float) -> np.ndarray:
         """Walls, collapsed and burning cells at ``t_s``: one read-only array per map version."""
+        if self._static:
+            return self.blocked
         return self._blocked_version(self.hazards.version_at(t_s))
 
     def _blocked_version(self, version: int) -> np.ndarray:
@@ -105,33 +108,39 @@ class World:
 
         Cached per (cell, map version, sensor, range scale); equal calls return the same object.
         """
+        last_version, last_sensor, last_scale, table = self._last_table
         if self._static:  # the hazard queries below would answer (0, 1.0) every time
+            if sensor is last_sensor:
+                obs = table.get(cell)
+                if obs is not None:
+                    return obs
             version, scale = 0, 1.0
         else:
             version = self.hazards.version_at(t_s)
             scale = self.hazards.range_scale_at(cell, t_s)
-        last_version, last_sensor, last_scale, table = self._last_table
         if sensor is not last_sensor or version != last_version or scale != last_scale:
             table = self._observations.setdefault((version, sensor, scale), {})
             self._last_table = (version, sensor, scale, table)
         obs = table.get(cell)
         if obs is None:
             s, seen = self._scan((cell, version, sensor, scale), self._blocked_version(version))
-            victims = tuple(v for v in self.victims if v in seen)
+            cols = self.shape[1]
+            victims = tuple(v for v in self.victims if v[0] * cols + v[1] in seen)
             obs = Observation(cell=(int(cell[0]), int(cell[1])), scan=s, victims=victims)
             table[cell] = obs
         return obs
 
     def _scan(
         self, key: tuple[Cell, int, SensorModel, float], blocked: np.ndarray
-    ) -> tuple[Scan, frozenset[Cell]]:
-        """The range scan at ``key``'s cell and the free cells it shows (cached, victim-free)."""
+    ) -> tuple[Scan, frozenset[int]]:
+        """The range scan at ``key``'s cell and the flat indices of the free cells it shows
+        (cached, victim-free)."""
         cached = self._scans.get(key)
         if cached is None:
             cell, _, sensor, scale = key
             s = scan(blocked, cell, sensor, scale)
-            free, _ = observed_cells(cell, s, sensor, self.shape)
-            cached = (s, frozenset((int(r), int(c)) for r, c in free))
+            free, _ = scan_cells((int(cell[0]), int(cell[1])), s, sensor, self.shape)
+            cached = (s, frozenset(free))
             self._scans[key] = cached
         return cached
 
