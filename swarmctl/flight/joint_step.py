@@ -121,44 +121,60 @@ class JointSteps:
         self.recorder.refresh_view()
 
     async def come_home(self) -> None:
-        """Every flying UAV returns to its start cell along known-free cells, then lands."""
+        """Every flying UAV returns to its start cell along known-free cells, then lands. Each
+        lands as soon as it is home while the others fly on: one at a time, 250 UAVs at a
+        hall's start cells took minutes of touchdowns, each waited for before the next."""
         for u in self.state.uavs.values():
             if u.state == UavState.SEARCHING or (u.state == UavState.LOST and u.link_ok):
                 self.recorder.set_state(u, UavState.RETURNING)
-        stalled = 0
-        while True:
-            homing = [
-                u for u in self.state.uavs.values() if u.state == UavState.RETURNING and u.link_ok
-            ]
-            if not homing:
-                break
-            at_home = [u for u in homing if u.vehicle.cell == u.start]
-            for u in at_home:
-                await self._land([u])
-            targets = self._homing_targets(exclude=set())
-            moving = {
-                uid: c for uid, c in targets.items() if c != self.state.uavs[uid].vehicle.cell
-            }
-            if not moving:
-                stalled += 1
-                if stalled > 3:  # no known-free way home: land where it is, never RTL
-                    for u in [u for u in self.state.uavs.values() if u.state == UavState.RETURNING]:
-                        self.reactions.failsafe(u, "no_path_home", f"landing at {u.vehicle.cell}")
-                        await self._land([u])
-                continue
-            stalled = 0
-            # the way home is planned on the belief: keep it current (a collapse behind the
-            # fleet) with each UAV's first scan at each cell, as in the search
-            observations = await self.fly_to(targets, capture=True)
-            for obs in observations.values():
-                if obs is not None:
-                    self.state.planning.belief.integrate(obs)
-        await self._land([u for u in self.state.uavs.values() if u.flying])
+        touchdowns: list[asyncio.Task[None]] = []
+        async with asyncio.TaskGroup() as landings:  # a failed flight cancels the waits
 
-    async def _land(self, uavs: Iterable[Uav]) -> None:
+            async def land(uavs: list[Uav]) -> None:
+                for u in await self._order_landing(uavs):
+                    touchdowns.append(landings.create_task(self.reactions.touch_down(u)))
+
+            stalled = 0
+            while True:
+                homing = [
+                    u
+                    for u in self.state.uavs.values()
+                    if u.state == UavState.RETURNING and u.link_ok
+                ]
+                if not homing:
+                    break
+                await land([u for u in homing if u.vehicle.cell == u.start])
+                targets = self._homing_targets(exclude=set())
+                moving = {
+                    uid: c for uid, c in targets.items() if c != self.state.uavs[uid].vehicle.cell
+                }
+                if not moving:
+                    stalled += 1
+                    if stalled > 3:  # no known-free way home: land where it is, never RTL
+                        uavs = self.state.uavs.values()
+                        stuck = [u for u in uavs if u.state == UavState.RETURNING]
+                        for u in stuck:
+                            self.reactions.failsafe(
+                                u, "no_path_home", f"landing at {u.vehicle.cell}"
+                            )
+                        await land(stuck)
+                    continue
+                stalled = 0
+                # the way home is planned on the belief: keep it current (a collapse behind the
+                # fleet) with each UAV's first scan at each cell, as in the search
+                observations = await self.fly_to(targets, capture=True)
+                for obs in observations.values():
+                    if obs is not None:
+                        self.state.planning.belief.integrate(obs)
+            await land([u for u in self.state.uavs.values() if u.flying])
+            await self.reactions.ticking(asyncio.gather(*touchdowns))
+
+    async def _order_landing(self, uavs: Iterable[Uav]) -> list[Uav]:
+        """Tell each UAV not already down or going down to land; the ones told (a refusal is
+        a failsafe event, and the touchdown is still waited for)."""
         uavs = [u for u in uavs if u.state not in DOWN_OR_GOING]
         if not uavs:
-            return
+            return []
         for u in uavs:
             self.recorder.set_state(u, UavState.LANDING)
         results = await self.reactions.ticking(
@@ -167,7 +183,7 @@ class JointSteps:
         for u, result in zip(uavs, results, strict=True):
             if isinstance(result, BaseException):
                 self.reactions.failsafe(u, "land_refused", str(result))
-        await self.reactions.ticking(asyncio.gather(*(self.reactions.touch_down(u) for u in uavs)))
+        return uavs
 
     async def emergency_land(self) -> None:
         """Any end of the mission (after the homecoming too, for what it did not land: failed,

@@ -170,3 +170,28 @@ def test_fleet_lost_ends_with_every_uav_landed_or_named_unconfirmed(
     assert _left_in_the_air(fleet, events) == []
     unconfirmed = [e["uav"] for e in events if e.get("kind") == "land_unconfirmed"]
     assert sorted(unconfirmed) == ["uav1", "uav2"]
+
+
+def test_a_uav_at_home_lands_while_the_others_fly_on_home(tmp_path, quickstart_copy):
+    """The homecoming does not wait for one UAV's touchdown before it moves the others: while
+    the first UAV home comes down, the setpoints of one still returning keep moving it."""
+    from pymavlink import mavutil
+
+    code, report, events = _fly(tmp_path, quickstart_copy(THREE))
+    assert code == 0
+    sysid = {u["id"]: u["sysid"] for u in report["uavs"]}
+    landing = [e for e in events if e["type"] == "state" and e["to"] == "landing"]
+    first, later = landing[0], [e for e in landing if e["wall"] > landing[0]["wall"]]
+    assert later  # the premise: they come home at different times
+    down = next(e for e in events if e["type"] == "landed" and e["uav"] == first["uav"])
+    (flight,) = list((tmp_path / "logs").iterdir())
+    log = mavutil.mavlink_connection(str(flight / "flight.tlog"))
+    targets = set()
+    for _ in range(2_000_000):
+        msg = log.recv_match(type="SET_POSITION_TARGET_LOCAL_NED")
+        if msg is None:
+            break
+        if first["wall"] < msg._timestamp < down["wall"]:
+            if msg.target_system == sysid[later[0]["uav"]]:
+                targets.add((round(msg.x, 1), round(msg.y, 1)))
+    assert len(targets) >= 2, targets
