@@ -14,7 +14,7 @@ from swarmctl.flight.homing import home_moves
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
-from swarmctl.flight.uav import DOWN_OR_GOING, Uav, UavState
+from swarmctl.flight.uav import DOWN_OR_GOING, FLYING, Uav, UavState
 from swarmctl.planning.belief import FREE
 from swarmctl.wire.grid import Cell, action_between, cell_to_ned
 from swarmctl.wire.sensor import Observation
@@ -198,6 +198,12 @@ class JointSteps:
         for u in self.state.uavs.values():
             if u not in flying or u.failed:
                 u.vehicle.stop_stream()
+        for u in flying:
+            if u.state in FLYING:
+                # landing, no longer flying the mission: the reactions do not take its LAND
+                # for an offboard loss and switch it back (they did at 250 UAVs, where the
+                # last confirmations come seconds after the first)
+                self.recorder.set_state(u, UavState.LANDING)
         confirmed = await self.reactions.ticking(
             asyncio.gather(*(self.land_until_confirmed(u) for u in flying))
         )

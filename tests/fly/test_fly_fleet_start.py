@@ -195,3 +195,29 @@ def test_a_uav_at_home_lands_while_the_others_fly_on_home(tmp_path, quickstart_c
             if msg.target_system == sysid[later[0]["uav"]]:
                 targets.add((round(msg.x, 1), round(msg.y, 1)))
     assert len(targets) >= 2, targets
+
+
+def test_an_emergency_landing_is_not_taken_for_an_offboard_loss(
+    tmp_path, quickstart_copy, mocks, monkeypatch
+):
+    """At the end of a failed mission every UAV is told to land; while a slow one (its uplink
+    2 s late) is still being told, the others already report LAND. That is the landing, not an
+    offboard loss to switch back from: no failsafe, and every vehicle is left landing."""
+    calls = {"n": 0}
+    original = JointSteps.after_advance
+
+    def failing(self, observations):
+        calls["n"] += 1
+        if calls["n"] == 6:
+            raise RuntimeError("a bug in the loop")
+        return original(self, observations)
+
+    monkeypatch.setattr(JointSteps, "after_advance", failing)
+    slow_uplink = "{kind: latency, vehicle: 1, direction: in, ms: 2000, from_s: 0}"
+    code, report, events = _fly(tmp_path, quickstart_copy(THREE), slow_uplink)
+    assert code == 1 and report["end_reason"] == "error"
+    assert [e for e in events if e["type"] == "failsafe"] == []
+    landing = {e["uav"] for e in events if e["type"] == "state" and e["to"] == "landing"}
+    assert landing == {"uav1", "uav2", "uav3"}
+    (fleet,) = mocks
+    assert _left_in_the_air(fleet, events) == []
