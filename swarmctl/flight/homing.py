@@ -22,6 +22,7 @@ def home_moves(
     positions: Mapping[str, Cell],
     homes: Mapping[str, Cell],
     others: frozenset[Cell] = frozenset(),
+    fields: HomeFields | None = None,
 ) -> dict[str, Cell]:
     """Next cell of each homing UAV (its own cell when it holds or is home).
 
@@ -30,24 +31,27 @@ def home_moves(
         positions: current cell of every homing UAV.
         homes: start cell of every homing UAV.
         others: cells occupied or claimed by UAVs that are not homing (still searching).
+        fields: the distance fields of earlier steps, reused while ``known_free`` is the same.
 
     A UAV whose home is not reachable on known-free cells holds (the caller lands it).
     """
-    fields = {uid: _field(known_free, homes[uid]) for uid in positions}
-    order = sorted(positions, key=lambda uid: (_remaining(fields[uid], positions[uid]), uid))
+    fields = fields or HomeFields()
+    dist_to = {uid: fields.to(known_free, homes[uid]) for uid in positions}
+    order = sorted(positions, key=lambda uid: (_remaining(dist_to[uid], positions[uid]), uid))
+    # a UAV moves only into a cell nobody holds or has claimed, so no two swap cells
     claimed: set[Cell] = set(others) | set(positions.values())
     moves: dict[str, Cell] = {}
     blocked = ~known_free
     for uid in order:
         here = positions[uid]
-        dist = fields[uid]
+        dist = dist_to[uid]
         best = here
         if _remaining(dist, here) > 0:
             for dr, dc in ACTIONS[1:]:
                 nxt = (here[0] + dr, here[1] + dc)
                 if not in_bounds(dist.shape, nxt) or dist[nxt] == UNREACHABLE:
                     continue
-                if nxt in claimed or _swaps(moves, positions, here, nxt):
+                if nxt in claimed:
                     continue
                 if not move_allowed(blocked, here, nxt):
                     continue
@@ -58,6 +62,26 @@ def home_moves(
             claimed.discard(here)
             claimed.add(best)
     return moves
+
+
+class HomeFields:
+    """Distance fields to home cells over the known-free cells, kept while those cells stay the
+    same (the belief seldom changes on the way home, over cells already explored). Built anew
+    each joint step, the 250 fields of a 250-UAV homecoming held the loop, and every setpoint
+    stream with it, for 0.2-0.5 s per step (``benchmarks/bench_fleet.py``)."""
+
+    def __init__(self) -> None:
+        self._free: bytes = b""
+        self._fields: dict[Cell, np.ndarray] = {}
+
+    def to(self, known_free: np.ndarray, home: Cell) -> np.ndarray:
+        key = known_free.tobytes()
+        if key != self._free:
+            self._free, self._fields = key, {}
+        field = self._fields.get(home)
+        if field is None:
+            field = self._fields[home] = _field(known_free, home)
+        return field
 
 
 def reachable_home(known_free: np.ndarray, position: Cell, home: Cell) -> bool:
@@ -73,8 +97,3 @@ def _field(known_free: np.ndarray, home: Cell) -> np.ndarray:
 
 def _remaining(dist: np.ndarray, cell: Cell) -> int:
     return int(dist[cell]) if in_bounds(dist.shape, cell) else UNREACHABLE
-
-
-def _swaps(moves: Mapping[str, Cell], positions: Mapping[str, Cell], here: Cell, nxt: Cell) -> bool:
-    """True when a UAV already moving from ``nxt`` into ``here`` would pass through this one."""
-    return any(positions[o] == nxt and m == here for o, m in moves.items())

@@ -10,7 +10,7 @@ from collections.abc import Iterable
 
 from swarmctl import events as ev
 from swarmctl.fleet.commands import CommandError
-from swarmctl.flight.homing import home_moves
+from swarmctl.flight.homing import HomeFields, home_moves
 from swarmctl.flight.reactions import Reactions
 from swarmctl.flight.recorder import Recorder
 from swarmctl.flight.state import FlightState
@@ -40,6 +40,7 @@ class JointSteps:
         self.recorder = recorder
         self.reactions = reactions
         self._rejoin_attempts = 0  # joint steps in a row with every UAV lost
+        self._home_fields = HomeFields()
 
     async def search(self) -> None:
         engine = self.state.planning
@@ -311,7 +312,7 @@ class JointSteps:
         )
         known_free = self.state.planning.belief.state == FREE
         homes = {uid: self.state.uavs[uid].start for uid in homing}
-        return home_moves(known_free, homing, homes, others)
+        return home_moves(known_free, homing, homes, others, self._home_fields)
 
     async def _any_rejoins(self) -> bool:
         """Every live UAV is lost: wait (bounded) for one to be back in offboard with its link

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarmctl.flight.homing import home_moves, reachable_home
+from swarmctl.flight.homing import HomeFields, home_moves, reachable_home
 from swarmctl.wire.grid import move_allowed
 
 
@@ -48,3 +48,25 @@ def test_a_searching_uav_blocks_the_cell_it_holds():
     free = _corridor()
     moves = home_moves(free, {"a": (1, 4)}, {"a": (1, 1)}, others=frozenset({(1, 3)}))
     assert moves == {"a": (1, 4)}
+
+
+def test_two_uavs_face_to_face_never_pass_through_each_other():
+    """Each one's home lies behind the other in a one-cell corridor: neither moves into the
+    other's cell, so they never swap (the caller lands UAVs that cannot get home)."""
+    free = _corridor()
+    positions = {"a": (1, 3), "b": (1, 4)}
+    homes = {"a": (1, 7), "b": (1, 1)}
+    assert home_moves(free, positions, homes) == positions
+
+
+def test_distance_fields_are_reused_while_the_known_cells_stay_the_same():
+    free = _corridor()
+    fields = HomeFields()
+    first = fields.to(free, (1, 1))
+    assert fields.to(free.copy(), (1, 1)) is first
+    wider = free.copy()
+    wider[2, 1] = True
+    again = fields.to(wider, (1, 1))
+    assert again is not first and again[2, 1] == 1
+    positions, homes = {"a": (3, 7), "b": (1, 4)}, {"a": (1, 1), "b": (1, 2)}
+    assert home_moves(free, positions, homes, fields=fields) == home_moves(free, positions, homes)
