@@ -4,9 +4,11 @@ tapered feed-forward), wait for arrival and the first scan after it, advance; th
 from __future__ import annotations
 
 import asyncio
+import functools
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from typing import TypeVar
 
 from swarmctl import events as ev
 from swarmctl.fleet.commands import CommandError
@@ -19,17 +21,34 @@ from swarmctl.planning.belief import FREE
 from swarmctl.wire.grid import Cell, action_between, cell_to_ned
 from swarmctl.wire.sensor import Observation
 
+T = TypeVar("T")
+
 #: joint steps in a row that may try to bring a wholly lost fleet back before it is lost
 _REJOIN_ATTEMPTS = 5
 
 
 async def _let_streams_run() -> None:
     """Give the loop to the setpoint streams and the telemetry between the parts of a joint
-    step. Deciding, advancing and recording a step of 250 UAVs each take tens of ms; run back to
-    back without a pause they held every setpoint stream for longer than two of its periods once
-    per step, the p99 setpoint interval of ``benchmarks/bench_fleet.py`` (docs/fly.md, "Fleet
-    scale"). The engine's inputs are fixed before each part, so the decisions do not change."""
+    step that stay on it (recording a step of 250 UAVs takes tens of ms)."""
     await asyncio.sleep(0)
+
+
+async def _off_the_loop(work: Callable[[], T]) -> T:
+    """Run the planner's ``work`` in a worker thread while the loop goes on streaming
+    setpoints and reading telemetry. Deciding or advancing a step of 250 UAVs takes 30-60 ms
+    of Python; on the loop, each held every setpoint stream for longer than its 50 ms period,
+    once or twice per step: the p99 setpoint interval of ``benchmarks/bench_fleet.py``
+    (docs/fly.md, "Fleet scale"). In a thread the interpreter hands the loop its turn every
+    few ms (``sys.getswitchinterval``). Nothing else touches the engine meanwhile: the
+    reactions queue their changes for ``apply_pending`` between steps, so the decisions are
+    the same. A cancellation waits for the work to end, so the engine is never read (the
+    report) while the thread still changes it."""
+    job = asyncio.ensure_future(asyncio.to_thread(work))
+    try:
+        return await asyncio.shield(job)
+    except asyncio.CancelledError:
+        await asyncio.wait({job})
+        raise
 
 
 class JointSteps:
@@ -55,8 +74,7 @@ class JointSteps:
                 self.state.end_reason = reason
                 return
             before = engine.decisions_made
-            moves = engine.decide()
-            await _let_streams_run()
+            moves = await _off_the_loop(engine.decide)
             for step, uid, frm, to in engine.decisions_since(before):
                 self.recorder.emit(
                     ev.Decision(step, uid, list(frm), list(to), action_between(frm, to))
@@ -81,8 +99,7 @@ class JointSteps:
                 else:
                     step_obs[uid] = obs
             if step_obs or engine.live:
-                engine.advance(step_obs)
-                await _let_streams_run()
+                await _off_the_loop(functools.partial(engine.advance, step_obs))
                 self.after_advance(step_obs)
                 await _let_streams_run()
             for uid, obs in observations.items():
