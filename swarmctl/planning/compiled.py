@@ -185,9 +185,11 @@ class Tree:
         self._bounds = [0]  # start positions of layers 0, 1, ... (extended on demand)
 
     def _extend(self, layers: int = -1, position: int = -1) -> None:
-        bounds, n = self._bounds, self.order.size
-        while bounds[-1] < n and (len(bounds) <= layers or bounds[-1] <= position):
-            bounds.append(int(self._next[bounds[-1]]))
+        bounds, n, after = self._bounds, self.order.size, self._next.item
+        start = bounds[-1]
+        while start < n and (len(bounds) <= layers or start <= position):
+            start = after(start)
+            bounds.append(start)
 
     def layer_start(self, layer: int) -> int:
         """Position in ``order`` of the first cell at distance ``layer`` (size if none)."""

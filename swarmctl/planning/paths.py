@@ -273,12 +273,13 @@ class PathFinder:
         if self._grid is None:
             self._grid = CompiledGrid(self.graph.shape)
         grid = self._grid
-        passable = np.frombuffer(self.cells, dtype=np.uint8) == self.free_value
-        if self._stale is None:
-            grid.load(passable.reshape(self.graph.shape))
-        elif self._stale:
-            grid.update(passable, np.array(self._stale, dtype=np.int64))
-        self._stale = []
+        if self._stale != []:  # the map changed since the grid was written
+            passable = np.frombuffer(self.cells, dtype=np.uint8) == self.free_value
+            if self._stale is None:
+                grid.load(passable.reshape(self.graph.shape))
+            else:
+                grid.update(passable, np.array(self._stale, dtype=np.int64))
+            self._stale = []
         tree = grid.tree(key[0], key[1])
         if len(self._trees) >= self.max_trees:  # the map may stay unchanged for long: bound it
             del self._trees[next(iter(self._trees))]
