@@ -214,6 +214,24 @@ class Tree:
         return out
 
 
+def face_table(shape: tuple[int, int]) -> np.ndarray:
+    """``(N, 4)`` edge neighbours of every cell (N, E, S, W), ``N`` where off the map: what
+    "bordering" means for frontiers (a tree's position table is unreached at ``N``)."""
+    return _layout((int(shape[0]), int(shape[1]))).faces
+
+
+def offered(tree: Tree, goal_faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The goals whose edge neighbours are the rows of ``goal_faces`` that ``tree`` reaches, in
+    the order its BFS offers them (each goal by its first expanded edge neighbour, as
+    :func:`paths.search`): their row numbers and the positions in ``tree.order`` of the cells
+    they are offered from."""
+    key = tree.pos[goal_faces] * 4 + _OPPOSITE  # offered at (position of u, face of u)
+    best = key.min(axis=1)
+    reached = np.flatnonzero(best < _UNREACHED * 4)
+    rank = reached[np.argsort(best[reached])]  # keys are distinct: one goal per (u, face)
+    return rank, best[rank] // 4
+
+
 def nearest_goals(
     tree: Tree,
     faces: np.ndarray,
@@ -227,12 +245,8 @@ def nearest_goals(
     neighbour), with the same ``max_goals``, ``max_dist`` and ``slack`` cut-offs."""
     if candidates.size == 0:
         return []
-    key = tree.pos[faces[candidates]] * 4 + _OPPOSITE  # offered at (position of u, face of u)
-    best = key.min(axis=1)
-    reached = best < _UNREACHED * 4
-    goals, best = candidates[reached], best[reached]
-    rank = np.argsort(best)
-    goals, at = goals[rank], best[rank] // 4
+    rank, at = offered(tree, faces[candidates])
+    goals = candidates[rank]
     if max_dist >= 0:
         keep = int(np.searchsorted(at, tree.layer_start(max_dist + 1)))
         goals, at = goals[:keep], at[:keep]

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -40,19 +39,13 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
 from swarmctl.planning.belief import FREE, BeliefMap
-from swarmctl.planning.compiled import Tree, allowed_moves
+from swarmctl.planning.compiled import Tree, allowed_moves, face_table, offered
 from swarmctl.planning.navigation import Goal, Navigator
 from swarmctl.planning.params import require
-from swarmctl.planning.paths import GridGraph
 from swarmctl.planning.route import UNREACHABLE, plan_routes
 from swarmctl.planning.scoring import footprint_radius
 from swarmctl.planning.view import PlannerView
 from swarmctl.wire.grid import ACTIONS
-
-#: the four edge directions in ``GridGraph.faces`` order and, per direction, the index of its
-#: opposite (the face of the approach cell a goal is offered through)
-_FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
-_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -83,20 +76,6 @@ class CoordinationParams:
         require(self.route_fleet >= 0, "route_fleet", "must be >= 0")
 
 
-@lru_cache(maxsize=16)
-def face_table(graph: GridGraph) -> np.ndarray:
-    """``(N, 4)`` edge neighbours of every cell in ``_FACES`` order, ``N`` where off the map
-    (a BFS tree's position table has an unreached entry there)."""
-    rows, cols = graph.shape
-    r, c = np.divmod(np.arange(graph.size, dtype=np.int64), cols)
-    table = np.full((graph.size, 4), graph.size, dtype=np.int64)
-    for j, (dr, dc) in enumerate(_FACES):
-        inside = (0 <= r + dr) & (r + dr < rows) & (0 <= c + dc) & (c + dc < cols)
-        table[inside, j] = (r[inside] + dr) * cols + c[inside] + dc
-    table.setflags(write=False)
-    return table
-
-
 def cluster_side(params: CoordinationParams, belief: BeliefMap) -> int:
     return params.cluster_cells or 2 * footprint_radius(belief) + 2
 
@@ -118,7 +97,7 @@ def cluster_distances(
     graph = belief.graph
     size = graph.size
     free = np.append(np.frombuffer(belief.cells, dtype=np.uint8) == FREE, False)
-    faces = face_table(graph)[front]
+    faces = face_table(graph.shape)[front]
     ok = free[faces] & (label >= 0)[:, None]
     cells = faces[ok]
     owners = np.broadcast_to(label[:, None], faces.shape)[ok]
@@ -237,7 +216,7 @@ class Coordinator:
         steps = np.full((n, n_keys), UNREACHABLE)
         pocket = np.zeros((n, n_keys))
         front = np.sort(np.fromiter(live_front, dtype=np.int64, count=len(live_front)))
-        faces = face_table(belief.graph)[front]
+        faces = face_table(belief.shape)[front]
         for i, a in enumerate(agents):
             cells, dist, keys = self._reached(view, nav, a, front, faces, cols, side, bins)
             first = np.full(n_keys, -1, dtype=np.int64)
@@ -339,13 +318,7 @@ class Coordinator:
         start = graph.index(view.positions[agent])
         tree = belief.paths.search([start], frozenset(), 0, avoid).parent
         assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
-        # a goal is offered at (position of its approach cell, face of that cell), as
-        # compiled.nearest_goals orders them; positions of unreached cells are huge
-        offer = tree.pos[faces] * 4 + _OPPOSITE
-        best = offer.min(axis=1)
-        reached = np.flatnonzero(best < 4 * tree.order.size)
-        rank = reached[np.argsort(best[reached])]
-        at = best[rank] // 4
+        rank, at = offered(tree, faces)
         cells = front[rank]
         r, c = np.divmod(cells, cols)
         return cells, tree.distances(at), (r // side) * bins + c // side

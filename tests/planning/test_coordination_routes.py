@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from swarmctl.planning.belief import FREE
+from swarmctl.planning.compiled import face_table
 from swarmctl.planning.coordination import (
     CoordinationParams,
     cluster_distances,
     cluster_side,
-    face_table,
 )
 from swarmctl.planning.paths import distance_field
 from swarmctl.planning.route import plan_routes, two_opt
@@ -114,7 +114,7 @@ def test_cluster_distances_are_lengths_of_real_paths(rooms):
     between = cluster_distances(belief, front, label, n)
     assert np.array_equal(between, between.T)
     free = belief.state == FREE
-    faces = face_table(belief.graph)
+    faces = face_table(belief.shape)
     approach = [
         [int(x) for x in faces[front[label == k]].ravel() if x < free.size and belief.cells[x]]
         for k in range(n)
