@@ -26,8 +26,9 @@ from swarmctl.wire.grid import ACTIONS
 
 #: the four edge directions in ``GridGraph.faces`` order (N, E, S, W) and their opposites
 _FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
-_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int64)
-_UNREACHED = np.iinfo(np.int64).max // 8  # position of a cell no BFS reached
+_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int32)
+# position of a cell no BFS reached; 4 x it + a face still fits the int32 of positions
+_UNREACHED = np.iinfo(np.int32).max // 8
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ class Tree:
         self.order = order  # reached cells in BFS order, sources first
         self.pred = pred  # parent of each reached cell; ``root`` (the super-source) for sources
         self._root = root
-        pos = np.full(root + 1, _UNREACHED, dtype=np.int64)
+        pos = np.full(root + 1, _UNREACHED, dtype=np.int32)
         pos[order] = np.arange(order.size)
         pos[root] = -1
         # Parents' positions never decrease along a BFS order, so the layer after the one
