@@ -26,8 +26,9 @@ from swarmctl.wire.grid import ACTIONS
 
 #: the four edge directions in ``GridGraph.faces`` order (N, E, S, W) and their opposites
 _FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
-_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int64)
-_UNREACHED = np.iinfo(np.int64).max // 8  # position of a cell no BFS reached
+_OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int32)
+# position of a cell no BFS reached; 4 x it + a face still fits the int32 of positions
+_UNREACHED = np.iinfo(np.int32).max // 8
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ class Tree:
         self.order = order  # reached cells in BFS order, sources first
         self.pred = pred  # parent of each reached cell; ``root`` (the super-source) for sources
         self._root = root
-        pos = np.full(root + 1, _UNREACHED, dtype=np.int64)
+        pos = np.full(root + 1, _UNREACHED, dtype=np.int32)
         pos[order] = np.arange(order.size)
         pos[root] = -1
         # Parents' positions never decrease along a BFS order, so the layer after the one
@@ -185,9 +186,11 @@ class Tree:
         self._bounds = [0]  # start positions of layers 0, 1, ... (extended on demand)
 
     def _extend(self, layers: int = -1, position: int = -1) -> None:
-        bounds, n = self._bounds, self.order.size
-        while bounds[-1] < n and (len(bounds) <= layers or bounds[-1] <= position):
-            bounds.append(int(self._next[bounds[-1]]))
+        bounds, n, after = self._bounds, self.order.size, self._next.item
+        start = bounds[-1]
+        while start < n and (len(bounds) <= layers or start <= position):
+            start = after(start)
+            bounds.append(start)
 
     def layer_start(self, layer: int) -> int:
         """Position in ``order`` of the first cell at distance ``layer`` (size if none)."""
@@ -212,6 +215,24 @@ class Tree:
         return out
 
 
+def face_table(shape: tuple[int, int]) -> np.ndarray:
+    """``(N, 4)`` edge neighbours of every cell (N, E, S, W), ``N`` where off the map: what
+    "bordering" means for frontiers (a tree's position table is unreached at ``N``)."""
+    return _layout((int(shape[0]), int(shape[1]))).faces
+
+
+def offered(tree: Tree, goal_faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The goals whose edge neighbours are the rows of ``goal_faces`` that ``tree`` reaches, in
+    the order its BFS offers them (each goal by its first expanded edge neighbour, as
+    :func:`paths.search`): their row numbers and the positions in ``tree.order`` of the cells
+    they are offered from."""
+    key = tree.pos[goal_faces] * 4 + _OPPOSITE  # offered at (position of u, face of u)
+    best = key.min(axis=1)
+    reached = np.flatnonzero(best < _UNREACHED * 4)
+    rank = reached[np.argsort(best[reached])]  # keys are distinct: one goal per (u, face)
+    return rank, best[rank] // 4
+
+
 def nearest_goals(
     tree: Tree,
     faces: np.ndarray,
@@ -225,12 +246,8 @@ def nearest_goals(
     neighbour), with the same ``max_goals``, ``max_dist`` and ``slack`` cut-offs."""
     if candidates.size == 0:
         return []
-    key = tree.pos[faces[candidates]] * 4 + _OPPOSITE  # offered at (position of u, face of u)
-    best = key.min(axis=1)
-    reached = best < _UNREACHED * 4
-    goals, best = candidates[reached], best[reached]
-    rank = np.argsort(best)
-    goals, at = goals[rank], best[rank] // 4
+    rank, at = offered(tree, faces[candidates])
+    goals = candidates[rank]
     if max_dist >= 0:
         keep = int(np.searchsorted(at, tree.layer_start(max_dist + 1)))
         goals, at = goals[:keep], at[:keep]
