@@ -36,6 +36,20 @@ async def _fed(vehicles: list[Vehicle], every_s: float = 0.05, deadline_s: float
         await asyncio.gather(task, return_exceptions=True)
 
 
+def _stream_keeping() -> FleetConfig:
+    """Stream checks at the mock's speedup: stale after 3 vehicle seconds, checked every 0.5."""
+    return FleetConfig(
+        discover_timeout_s=5.0,
+        vehicle=VehicleConfig(
+            setpoint_rate_hz=20.0 * SPEEDUP,
+            link_timeout_s=3.0 / SPEEDUP,
+            stream_stale_s=3.0 / SPEEDUP,
+            stream_check_s=0.5 / SPEEDUP,
+            time_scale=SPEEDUP,
+        ),
+    )
+
+
 async def _sortie(v: Vehicle, start: tuple[int, int]) -> None:
     await v.wait_ready(10.0)
     await v.arm()
@@ -147,17 +161,7 @@ async def test_the_controller_asks_again_after_an_autopilot_reboot():
         MockConfig(count=1, autopilot="ardupilot", speedup=SPEEDUP, base_port=0, ekf_align_s=0)
     ) as mock:
         specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
-        config = FleetConfig(
-            discover_timeout_s=5.0,
-            vehicle=VehicleConfig(
-                setpoint_rate_hz=20.0 * SPEEDUP,
-                link_timeout_s=3.0 / SPEEDUP,
-                stream_stale_s=3.0 / SPEEDUP,
-                stream_check_s=0.5 / SPEEDUP,
-                time_scale=SPEEDUP,
-            ),
-        )
-        async with Fleet(specs, CELL_M, config=config) as fleet:
+        async with Fleet(specs, CELL_M, config=_stream_keeping()) as fleet:
             v = fleet.vehicles["u0"]
             await v.wait_ready(10.0)
             asks = {s.request.name: s.asks for s in v.streams.status.values()}
@@ -231,15 +235,7 @@ async def test_a_stream_faster_than_asked_is_asked_again():
         MockConfig(count=1, autopilot="px4", speedup=SPEEDUP, base_port=0)
     ) as mock:
         specs = [VehicleSpec("u0", (0, 0), connect=mock.endpoints[0])]
-        config = FleetConfig(
-            discover_timeout_s=5.0,
-            vehicle=VehicleConfig(
-                stream_stale_s=3.0 / SPEEDUP,
-                stream_check_s=0.5 / SPEEDUP,
-                time_scale=SPEEDUP,
-            ),
-        )
-        async with Fleet(specs, CELL_M, config=config) as fleet:
+        async with Fleet(specs, CELL_M, config=_stream_keeping()) as fleet:
             v = fleet.vehicles["u0"]
             await v.wait_ready(10.0)
             status = v.streams.status[ess]

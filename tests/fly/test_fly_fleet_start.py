@@ -45,6 +45,20 @@ def _fly(tmp_path, mission, faults: str | None = None, *flags: str):
     return code, report, read_events(flight / "events.jsonl").events
 
 
+def _fail_the_loop_at_step(monkeypatch, step: int) -> None:
+    """A bug in the mission loop: recording the ``step``-th joint step raises."""
+    calls = {"n": 0}
+    original = JointSteps.after_advance
+
+    def failing(self, observations):
+        calls["n"] += 1
+        if calls["n"] == step:
+            raise RuntimeError("a bug in the loop")
+        return original(self, observations)
+
+    monkeypatch.setattr(JointSteps, "after_advance", failing)
+
+
 def _left_in_the_air(fleet: sitl_mock.MockFleet, events) -> list[int]:
     """System ids of mock vehicles still armed, not in their land mode and not reported as
     ``land_unconfirmed``."""
@@ -117,16 +131,7 @@ def test_below_fleet_min_the_mission_does_not_start_and_nobody_stays_up(
 def test_a_fatal_error_in_the_loop_still_lands_every_uav(
     quickstart_copy, tmp_path, mocks, monkeypatch
 ):
-    calls = {"n": 0}
-    original = JointSteps.after_advance
-
-    def failing(self, observations):
-        calls["n"] += 1
-        if calls["n"] == 6:
-            raise RuntimeError("a bug in the loop")
-        return original(self, observations)
-
-    monkeypatch.setattr(JointSteps, "after_advance", failing)
+    _fail_the_loop_at_step(monkeypatch, 6)
     code, report, events = _fly(tmp_path, quickstart_copy())
     assert code == 1
     assert report["end_reason"] == "error"
@@ -203,16 +208,7 @@ def test_an_emergency_landing_is_not_taken_for_an_offboard_loss(
     """At the end of a failed mission every UAV is told to land; while a slow one (its uplink
     2 s late) is still being told, the others already report LAND. That is the landing, not an
     offboard loss to switch back from: no failsafe, and every vehicle is left landing."""
-    calls = {"n": 0}
-    original = JointSteps.after_advance
-
-    def failing(self, observations):
-        calls["n"] += 1
-        if calls["n"] == 6:
-            raise RuntimeError("a bug in the loop")
-        return original(self, observations)
-
-    monkeypatch.setattr(JointSteps, "after_advance", failing)
+    _fail_the_loop_at_step(monkeypatch, 6)
     slow_uplink = "{kind: latency, vehicle: 1, direction: in, ms: 2000, from_s: 0}"
     code, report, events = _fly(tmp_path, quickstart_copy(THREE), slow_uplink)
     assert code == 1 and report["end_reason"] == "error"
