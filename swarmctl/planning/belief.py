@@ -15,7 +15,7 @@ import numpy as np
 from swarmctl.planning.frontier_cells import BLOCKED, FREE, UNKNOWN, FrontierSet
 from swarmctl.planning.paths import PathFinder, grid_graph
 from swarmctl.wire.grid import Cell
-from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells
+from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cell_lists
 
 __all__ = ["BLOCKED", "FREE", "UNKNOWN", "BeliefMap"]
 
@@ -29,7 +29,7 @@ def scan_cells(
     """Flat indices (``row * cols + col``, ascending) of the cells a scan shows free and
     blocked. Cached: bench's World asks it which cells a new scan shows (for the victims in
     them) just before the belief integrates the same scan."""
-    free, blocked = observed_cells(cell, scan, sensor, shape)
+    free, blocked = observed_cell_lists(cell, scan, sensor, shape)
     cols = shape[1]
     return (
         tuple(int(r) * cols + int(c) for r, c in free),

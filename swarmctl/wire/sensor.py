@@ -158,12 +158,49 @@ def observed_cells(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Cells a scan taken at ``cell`` shows as free and as blocked.
 
-    Returns ``(free, blocked)``, each an ``(n, 2)`` int array of in-map cells; ``cell`` itself is
-    always free. For each ray the cells entered before the reported distance are free and the last
-    cell entered at or before it is blocked, which inverts :func:`scan` exactly and also reads a
-    real lidar's distances sensibly. Distances of 0 or above ``max_distance_cm`` mean no obstacle;
-    65535 (unknown) observes nothing on that ray.
+    Returns ``(free, blocked)``, each an ``(n, 2)`` int array of in-map cells in ascending
+    (row, col) order; ``cell`` itself is always free. For each ray the cells entered before the
+    reported distance are free and the last cell entered at or before it is blocked, which
+    inverts :func:`scan` exactly and also reads a real lidar's distances sensibly. Distances of
+    0 or above ``max_distance_cm`` mean no obstacle; 65535 (unknown) observes nothing on that
+    ray.
     """
+    free, blocked = observed_cell_lists(cell, scan, model, shape)
+    return (
+        np.array(free, dtype=np.int64).reshape(-1, 2),
+        np.array(blocked, dtype=np.int64).reshape(-1, 2),
+    )
+
+
+def observed_cell_lists(
+    cell: Cell, scan: Scan, model: SensorModel, shape: tuple[int, int]
+) -> tuple[list[Cell], list[Cell]]:
+    """:func:`observed_cells` as lists of ``(row, col)`` tuples, for callers that index
+    cells one by one (the belief): converting arrays back to Python ints costs more than the
+    inversion itself."""
+    rows, cols = shape
+    r0, c0 = cell
+    free_offsets, blocked_offsets = _relative_cells(scan, model)
+    free = [
+        (r0 + dr, c0 + dc)
+        for dr, dc in free_offsets
+        if (0 <= r0 + dr < rows and 0 <= c0 + dc < cols) or (dr == 0 and dc == 0)
+    ]
+    blocked = [
+        (r0 + dr, c0 + dc)
+        for dr, dc in blocked_offsets
+        if 0 <= r0 + dr < rows and 0 <= c0 + dc < cols
+    ]
+    return free, blocked
+
+
+@lru_cache(maxsize=1 << 12)
+def _relative_cells(scan: Scan, model: SensorModel) -> tuple[tuple[Cell, ...], tuple[Cell, ...]]:
+    """Offsets ``(d_row, d_col)`` from the UAV's cell of the cells ``scan`` shows free (``(0,
+    0)`` included) and blocked, each ascending and without repeats, before the map's edges
+    clip them. They depend on the scan alone, and scans repeat: a short-range sensor sees a
+    few dozen wall patterns on a whole map, so each is inverted once (the inversion is about
+    thirty numpy calls, the cache lookup one hash of the distances)."""
     table = _ray_table(model)
     max_distance_cm = scan.max_distance_cm
     d = np.asarray(scan.distances_cm, dtype=np.int64).reshape(-1, 1)
@@ -181,13 +218,14 @@ def observed_cells(
     free_mask = in_range & ~unknown & (no_obstacle | before) & ~blocked_mask
     # a ray that hit: only cells strictly before the hit cell are free
     free_mask &= ~(has_hit[:, None] & (np.arange(table.valid.shape[1]) >= last[:, None]))
-    rows = cell[0] + table.d_row
-    cols = cell[1] + table.d_col
-    inside = (rows >= 0) & (rows < shape[0]) & (cols >= 0) & (cols < shape[1])
-    free = np.stack([rows[free_mask & inside], cols[free_mask & inside]], axis=1)
-    free = np.vstack([np.array([cell], dtype=np.int64), free])
-    blk = np.stack([rows[blocked_mask & inside], cols[blocked_mask & inside]], axis=1)
-    return np.unique(free, axis=0), np.unique(blk, axis=0).reshape(-1, 2)
+    free = {
+        (0, 0),
+        *zip(table.d_row[free_mask].tolist(), table.d_col[free_mask].tolist(), strict=True),
+    }
+    blocked = set(
+        zip(table.d_row[blocked_mask].tolist(), table.d_col[blocked_mask].tolist(), strict=True)
+    )
+    return tuple(sorted(free)), tuple(sorted(blocked))
 
 
 def visible_free_cells(
