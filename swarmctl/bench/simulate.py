@@ -17,7 +17,7 @@ from typing import Any
 from swarmctl.mission import Mission
 from swarmctl.planning.engine import EngineConfig, MissionEngine
 from swarmctl.planning.registry import make_planner
-from swarmctl.wire.grid import Cell, move_allowed
+from swarmctl.wire.grid import Cell
 from swarmctl.wire.sensor import Observation, SensorModel
 from swarmctl.world.truth import World
 
@@ -83,13 +83,33 @@ def execute_moves(
     t_s: float,
 ) -> dict[str, Observation]:
     """Execute the decided moves on the truth at ``t_s`` and perceive where each UAV is: a move
-    into a cell blocked at ``t_s`` is not executed (the UAV stays, a wall collision)."""
-    blocked = world.blocked_at(t_s)
+    into a cell blocked at ``t_s`` is not executed (the UAV stays, a wall collision).
+
+    The check is :func:`~swarmctl.wire.grid.move_allowed`'s rule (target inside and free, a
+    neighbour, no cut corner) on the world's flat wall bytes: reading numpy scalars was about a
+    tenth of an environment step."""
+    walls = world.walls_at(t_s)
+    rows, cols = world.shape
+    positions = engine.positions
+    observe = world.observe
     observations = {}
     for a, target in moves.items():
-        here = engine.positions[a]
-        cell = target if move_allowed(blocked, here, target) else here
-        observations[a] = world.observe(cell, t_s, sensor)
+        here = positions[a]
+        cell = here
+        if target != here:
+            r, c = here
+            tr, tc = target
+            dr, dc = tr - r, tc - c
+            if (
+                0 <= tr < rows
+                and 0 <= tc < cols
+                and -1 <= dr <= 1
+                and -1 <= dc <= 1
+                and not walls[tr * cols + tc]
+                and (not (dr and dc) or not (walls[tr * cols + c] or walls[r * cols + tc]))
+            ):
+                cell = target
+        observations[a] = observe(cell, t_s, sensor)
     return observations
 
 

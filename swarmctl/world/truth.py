@@ -51,6 +51,7 @@ class World:
         self.cell_size_m = float(cell_size_m)
         self._victim_cells = frozenset(self.victims)
         self._blocked_by_version: dict[int, np.ndarray] = {}
+        self._walls_by_version: dict[int, bytes] = {}
         #: (map version, sensor, range scale) -> cell -> observation
         self._observations: dict[tuple[int, SensorModel, float], dict[Cell, Observation]] = {}
         #: the last table of _observations used with its key: consecutive calls mostly share
@@ -67,6 +68,7 @@ class World:
         """Pickle without the caches (bench ships worlds to worker processes)."""
         state = self.__dict__.copy()
         state["_blocked_by_version"] = {}
+        state["_walls_by_version"] = {}
         state["_observations"] = {}
         state["_last_table"] = (-1, None, 0.0, {})
         state["_scans"] = {}
@@ -78,6 +80,7 @@ class World:
         drawing victims for every run scans each cell once, as it does with fixed victims."""
         world = World(self.blocked, victims, self.hazards.hazards, self.cell_size_m)
         world._blocked_by_version = self._blocked_by_version
+        world._walls_by_version = self._walls_by_version
         world._scans = self._scans
         return world
 
@@ -86,6 +89,16 @@ class World:
         if self._static:
             return self.blocked
         return self._blocked_version(self.hazards.version_at(t_s))
+
+    def walls_at(self, t_s: float) -> bytes:
+        """:meth:`blocked_at` as flat bytes (``row * cols + col``, 1 = blocked): a driver that
+        checks a few cells per step reads a byte faster than a numpy scalar."""
+        version = 0 if self._static else self.hazards.version_at(t_s)
+        walls = self._walls_by_version.get(version)
+        if walls is None:
+            walls = self._blocked_version(version).tobytes()
+            self._walls_by_version[version] = walls
+        return walls
 
     def _blocked_version(self, version: int) -> np.ndarray:
         cached = self._blocked_by_version.get(version)
