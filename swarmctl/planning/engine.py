@@ -19,7 +19,7 @@ from swarmctl.planning.planner import Planner
 from swarmctl.planning.reservations import resolve
 from swarmctl.planning.reward import RewardParams, step_reward
 from swarmctl.planning.view import PlannerView
-from swarmctl.wire.grid import Cell, apply_action
+from swarmctl.wire.grid import ACTIONS, STAY, Cell
 from swarmctl.wire.sensor import Observation, SensorModel
 
 STOP_WHEN = ("explored", "victims")
@@ -171,9 +171,9 @@ class MissionEngine:
             raise RuntimeError("engine already started")
         self._started = True
         self.planner.reset(self.config.shape, self.config.agents, self.config.n_victims)
-        for a in self.live:
-            self._visited.add(self.positions[a])
-            self._observe(a, observations[a])
+        live = list(self.live)
+        self._visited.update(self.positions[a] for a in live)
+        self._observe(live, [observations[a] for a in live])
         self._check_done()
 
     def decide(self) -> dict[str, Cell]:
@@ -188,7 +188,12 @@ class MissionEngine:
         proposed: dict[str, Cell] = {}
         for a in live:
             here = positions[a]
-            nxt = apply_action(here, int(actions.get(a, 0)))
+            action = int(actions.get(a, STAY))
+            if action == STAY:  # staying needs no check: the agent keeps its cell either way
+                proposed[a] = here
+                continue
+            dr, dc = ACTIONS[action]  # grid.apply_action, without the call
+            nxt = (here[0] + dr, here[1] + dc)
             proposed[a] = nxt if allowed(here, nxt) else here
         end, refused = resolve(live, positions, proposed)
         self._refused = frozenset(refused)
@@ -225,7 +230,7 @@ class MissionEngine:
             ) from None
         self.step += 1
         walls, revisits = self._move(agents, pending, perceived)
-        found = [self._observe(a, obs) for a, obs in zip(agents, perceived, strict=True)]
+        found = self._observe(agents, perceived)
         depleted = self._drain_battery(agents)
         rewards = self._score(agents, walls, revisits, found, depleted)
         self.planner.learn(self.view(), rewards, frozenset(depleted))
@@ -330,7 +335,7 @@ class MissionEngine:
         self.live = tuple(a for a in self.config.agents if a in self.live or a == agent)
         self.positions[agent] = cell
         self._visited.add(cell)
-        self._observe(agent, observation)
+        self._observe([agent], [observation])
         if self.done and self.done_reason == "fleet_lost":
             self.done, self.done_reason = False, ""
         self._check_done()
@@ -341,20 +346,24 @@ class MissionEngine:
         self._pending.pop(agent, None)
         self.planner.remove(agent)
 
-    def _observe(self, agent: str, obs: Observation) -> list[Cell]:
-        """Integrate one perception into the shared belief; the victims it found first (credited
-        to ``agent`` at this step, so a victim two UAVs see counts once)."""
-        belief = self.belief
-        belief.integrate(obs)
-        belief.blacklist_unobservable(self.positions[agent])
-        if not obs.victims:
-            return []
-        found = []
-        for v in obs.victims:
-            v = (int(v[0]), int(v[1]))
-            if v not in self.found_victims:
-                self.found_victims[v] = (agent, self.step)
-                found.append(v)
+    def _observe(self, agents: list[str], perceived: list[Observation]) -> list[list[Cell]]:
+        """Integrate each agent's perception into the shared belief, in fleet order; per agent
+        the victims it found first (credited to it at this step, so a victim two UAVs see
+        counts once). One call for the fleet, not one per agent: joint steps are the
+        environments' hot loop."""
+        belief, positions, known = self.belief, self.positions, self.found_victims
+        integrate, blacklist = belief.integrate, belief.blacklist_unobservable
+        found: list[list[Cell]] = []
+        for agent, obs in zip(agents, perceived, strict=True):
+            integrate(obs)
+            blacklist(positions[agent])
+            new: list[Cell] = []
+            for v in obs.victims:
+                v = (int(v[0]), int(v[1]))
+                if v not in known:
+                    known[v] = (agent, self.step)
+                    new.append(v)
+            found.append(new)
         return found
 
     def has_reachable_frontier(self) -> bool:

@@ -56,8 +56,11 @@ def resolve(
             if cell in taken:
                 loser = a
                 break
+            # a crossing needs b0 on this move's target or, for a diagonal, on one of its
+            # corners: checked first, so most pairs cost no call
+            corners = (here[0], cell[1]), (cell[0], here[1])
             for b0, b1 in kept:
-                if _crosses(here, cell, b0, b1):
+                if (b0 == cell or b0 in corners) and _crosses(here, cell, b0, b1):
                     loser = a
                     break
             if loser is not None:
