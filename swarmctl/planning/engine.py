@@ -256,8 +256,7 @@ class MissionEngine:
         revisits: list[str] = []
         for a, obs in zip(agents, perceived, strict=True):
             before, intended = pending[a]
-            cell = obs.cell
-            reached = (int(cell[0]), int(cell[1]))
+            reached = obs.cell  # plain ints (Observation makes them so)
             if reached != before:
                 moves[a] += 1
                 if reached in visited:
@@ -328,7 +327,7 @@ class MissionEngine:
         """A lost agent is back at ``observation.cell``: it perceives and decides again."""
         if agent not in self.lost:
             raise ValueError(f"{agent} is not lost")
-        cell = (int(observation.cell[0]), int(observation.cell[1]))
+        cell = observation.cell
         if any(self.positions[b] == cell for b in self.live):
             raise ValueError(f"{agent} rejoins on the cell of another agent: {cell}")
         self.lost.discard(agent)
@@ -359,7 +358,6 @@ class MissionEngine:
             blacklist(positions[agent])
             new: list[Cell] = []
             for v in obs.victims:
-                v = (int(v[0]), int(v[1]))
                 if v not in known:
                     known[v] = (agent, self.step)
                     new.append(v)

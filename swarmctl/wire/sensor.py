@@ -246,3 +246,9 @@ class Observation:
     cell: Cell
     scan: Scan
     victims: tuple[Cell, ...] = ()
+
+    def __post_init__(self) -> None:
+        # plain int tuples whatever a driver built them from (numpy scalars, lists): the engine
+        # takes them as positions and victim keys as they are, at every joint step
+        object.__setattr__(self, "cell", (int(self.cell[0]), int(self.cell[1])))
+        object.__setattr__(self, "victims", tuple((int(r), int(c)) for r, c in self.victims))
