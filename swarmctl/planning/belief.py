@@ -57,6 +57,9 @@ class BeliefMap:
         self.paths = PathFinder(self.graph, self.cells, FREE)
         self.free_count = 0
         self.version = 0
+        #: known-free cells that turned blocked so far (a collapse, a wall seen again): while it
+        #: stays the same, the known-free cells only grow
+        self.closed = 0
         #: id(observation) -> (observation, free, blocked, version after its last integration
         #: or -1 where free and blocked overlap). Drivers hand the same cached Observation
         #: object again and again (bench's World): hashing its 72-ray scan for the shared cache
@@ -97,6 +100,7 @@ class BeliefMap:
             if old != BLOCKED:
                 if old == FREE:
                     self.free_count -= 1
+                    self.closed += 1
                 cells[i] = BLOCKED
                 changed.append(i)
         if changed:

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from swarmctl.planning.belief import BeliefMap
+from swarmctl.planning.belief import FREE, BeliefMap
 from swarmctl.planning.planner import Planner
 from swarmctl.planning.reservations import resolve
 from swarmctl.planning.reward import RewardParams, step_reward
@@ -108,6 +108,8 @@ class MissionEngine:
         self._collided: frozenset[str] = frozenset()
         self._started = False
         self._reachable_key: tuple[int, int, tuple[str, ...]] | None = None
+        #: (belief.closed, live agents, frontier cell) of the last search that found one
+        self._frontier_proof: tuple[int, tuple[str, ...], int] | None = None
         #: Eq. 20 of a step that found no victim, indexed by failed * 4 + refused * 2 + revisit:
         #: step_reward's own answers, asked once, so scoring a step is mostly table lookups
         self._plain_rewards = tuple(
@@ -259,6 +261,8 @@ class MissionEngine:
             reached = obs.cell  # plain ints (Observation makes them so)
             if reached != before:
                 moves[a] += 1
+                if reached != intended:  # not the granted move (fly: a drift): see below
+                    self._frontier_proof = None
                 if reached in visited:
                     revisits_of[a] += 1
                     revisits.append(a)
@@ -331,6 +335,7 @@ class MissionEngine:
         if any(self.positions[b] == cell for b in self.live):
             raise ValueError(f"{agent} rejoins on the cell of another agent: {cell}")
         self.lost.discard(agent)
+        self._frontier_proof = None  # it comes back elsewhere: its old cells may be cut off
         self.live = tuple(a for a in self.config.agents if a in self.live or a == agent)
         self.positions[agent] = cell
         self._visited.add(cell)
@@ -371,10 +376,27 @@ class MissionEngine:
         agents stay the same: agents only move between known-free neighbours, and such a move
         can be undone, so the cells they can reach do not change. Remembering it spares the
         search in the steps that see nothing new (the environments' random agents, mostly).
+
+        The last search's answer also outlives belief changes that turn no known-free cell
+        blocked (``belief.closed`` unchanged), for the same live agents, if they all stood on
+        known-free cells: the known-free cells then only grew and every move since can be
+        undone, so the cell the search reached the frontier from is still reachable, and while
+        the frontier cell it found is still one and not blacklisted, a new search would find
+        a goal too. (A UAV that ends a step on a cell it was not granted drops that answer.)
         """
         belief = self.belief
         key = (belief.version, len(belief.blacklist), self.live)
         if key == self._reachable_key:
+            return True
+        proof = self._frontier_proof
+        if (
+            proof is not None
+            and proof[0] == belief.closed
+            and proof[1] == self.live
+            and proof[2] in belief.frontier.cells
+            and proof[2] not in belief.blacklist
+        ):
+            self._reachable_key = key
             return True
         if not belief.frontier.cells - belief.blacklist:
             return False
@@ -386,6 +408,10 @@ class MissionEngine:
                 starts, belief.frontier.cells, 1, excluded=belief.blacklist
             )
             found = bool(search.goals)
+            cells = belief.cells
+            if found and all(cells[i] == FREE for i in starts):
+                # every agent on a known-free cell: the moves that follow stay reversible
+                self._frontier_proof = (belief.closed, self.live, int(search.goals[0][0]))
         self._reachable_key = key if found else None
         return found
 
