@@ -110,6 +110,19 @@ class BeliefMap:
         self._applied[id(observation)] = (observation, free, blocked, -1 if flips else self.version)
         return changed
 
+    def perceive(self, observations: list[Observation], cells: list[Cell]) -> None:
+        """A joint step's perception, in fleet order: :meth:`integrate` each observation, then
+        :meth:`blacklist_unobservable` at the cell its UAV is in. The calls the two caches
+        answer with nothing (same observation or cell, same version) are not made: that is
+        most UAVs at most steps."""
+        applied, blacklisted_at = self._applied, self._blacklisted_at
+        for obs, cell in zip(observations, cells, strict=True):
+            known = applied.get(id(obs))  # integrate's own test for a repeat changing nothing
+            if known is None or known[0] is not obs or known[3] != self.version:
+                self.integrate(obs)
+            if blacklisted_at.get(cell) != self.version:
+                self.blacklist_unobservable(cell)
+
     def blacklist_unobservable(self, cell: Cell) -> None:
         """After integrating the scan taken at ``cell``: any frontier bordering ``cell`` is still
         unknown although a UAV stands next to it (smoke, too short a range), so it is

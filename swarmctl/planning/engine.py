@@ -355,12 +355,10 @@ class MissionEngine:
         the victims it found first (credited to it at this step, so a victim two UAVs see
         counts once). One call for the fleet, not one per agent: joint steps are the
         environments' hot loop."""
-        belief, positions, known = self.belief, self.positions, self.found_victims
-        integrate, blacklist = belief.integrate, belief.blacklist_unobservable
+        positions, known = self.positions, self.found_victims
+        self.belief.perceive(perceived, [positions[a] for a in agents])
         found: list[list[Cell]] = []
         for agent, obs in zip(agents, perceived, strict=True):
-            integrate(obs)
-            blacklist(positions[agent])
             new: list[Cell] = []
             for v in obs.victims:
                 if v not in known:

@@ -75,3 +75,21 @@ def test_a_scan_showing_a_cell_both_free_and_blocked_is_applied_every_time():
     assert belief.integrate(odd) and belief.version == version + 1
     assert belief.integrate(odd) and belief.version == version + 2
     assert first
+
+
+def test_perceive_gives_the_belief_of_integrate_and_blacklist_one_by_one():
+    blocked = generate("maze", 5, rows=24, cols=24)
+    free = np.argwhere(~blocked)
+    rng = np.random.default_rng(11)
+    fallen = tuple((int(r), int(c)) for r, c in free[rng.choice(len(free), 30, replace=False)])
+    world = World(blocked, [], [Collapse(fallen, at_s=50.0)])
+    cells = [(int(r), int(c)) for r, c in free[rng.choice(len(free), 30, replace=False)]]
+    batched, single = BeliefMap(world.shape, SENSOR), BeliefMap(world.shape, SENSOR)
+    for k in range(300):  # joint steps of four UAVs, cells seen again and again
+        here = [cells[int(i)] for i in rng.integers(len(cells), size=4)]
+        seen = [world.observe(c, 0.0 if k < 150 else 60.0, SENSOR) for c in here]
+        batched.perceive(seen, here)
+        for obs, cell in zip(seen, here, strict=True):
+            single.integrate(obs)
+            single.blacklist_unobservable(cell)
+        assert _state(batched) == _state(single)
