@@ -86,8 +86,8 @@ def execute_moves(
     into a cell blocked at ``t_s`` is not executed (the UAV stays, a wall collision).
 
     The check is :func:`~swarmctl.wire.grid.move_allowed`'s rule (target inside and free, a
-    neighbour, no cut corner) on the world's flat wall bytes: reading numpy scalars was about a
-    tenth of an environment step."""
+    neighbour, no cut corner) on the world's flat wall bytes: the numpy scalar reads it replaces
+    were about a tenth of an environment step's bytecodes."""
     walls = world.walls_at(t_s)
     rows, cols = world.shape
     positions = engine.positions
