@@ -15,7 +15,7 @@ import numpy as np
 from swarmctl.planning.frontier_cells import BLOCKED, FREE, UNKNOWN, FrontierSet
 from swarmctl.planning.paths import PathFinder, grid_graph
 from swarmctl.wire.grid import Cell
-from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cells
+from swarmctl.wire.sensor import Observation, Scan, SensorModel, observed_cell_lists
 
 __all__ = ["BLOCKED", "FREE", "UNKNOWN", "BeliefMap"]
 
@@ -29,7 +29,7 @@ def scan_cells(
     """Flat indices (``row * cols + col``, ascending) of the cells a scan shows free and
     blocked. Cached: bench's World asks it which cells a new scan shows (for the victims in
     them) just before the belief integrates the same scan."""
-    free, blocked = observed_cells(cell, scan, sensor, shape)
+    free, blocked = observed_cell_lists(cell, scan, sensor, shape)
     cols = shape[1]
     return (
         tuple(int(r) * cols + int(c) for r, c in free),
@@ -57,6 +57,9 @@ class BeliefMap:
         self.paths = PathFinder(self.graph, self.cells, FREE)
         self.free_count = 0
         self.version = 0
+        #: known-free cells that turned blocked so far (a collapse, a wall seen again): while it
+        #: stays the same, the known-free cells only grow
+        self.closed = 0
         #: id(observation) -> (observation, free, blocked, version after its last integration
         #: or -1 where free and blocked overlap). Drivers hand the same cached Observation
         #: object again and again (bench's World): hashing its 72-ray scan for the shared cache
@@ -97,6 +100,7 @@ class BeliefMap:
             if old != BLOCKED:
                 if old == FREE:
                     self.free_count -= 1
+                    self.closed += 1
                 cells[i] = BLOCKED
                 changed.append(i)
         if changed:
@@ -105,6 +109,19 @@ class BeliefMap:
             self.paths.changed(changed)
         self._applied[id(observation)] = (observation, free, blocked, -1 if flips else self.version)
         return changed
+
+    def perceive(self, observations: list[Observation], cells: list[Cell]) -> None:
+        """A joint step's perception, in fleet order: :meth:`integrate` each observation, then
+        :meth:`blacklist_unobservable` at the cell its UAV is in. The calls the two caches
+        answer with nothing (same observation or cell, same version) are not made: that is
+        most UAVs at most steps."""
+        applied, blacklisted_at = self._applied, self._blacklisted_at
+        for obs, cell in zip(observations, cells, strict=True):
+            known = applied.get(id(obs))  # integrate's own test for a repeat changing nothing
+            if known is None or known[0] is not obs or known[3] != self.version:
+                self.integrate(obs)
+            if blacklisted_at.get(cell) != self.version:
+                self.blacklist_unobservable(cell)
 
     def blacklist_unobservable(self, cell: Cell) -> None:
         """After integrating the scan taken at ``cell``: any frontier bordering ``cell`` is still

@@ -14,12 +14,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from swarmctl.planning.belief import BeliefMap
+from swarmctl.planning.belief import FREE, BeliefMap
 from swarmctl.planning.planner import Planner
 from swarmctl.planning.reservations import resolve
 from swarmctl.planning.reward import RewardParams, step_reward
 from swarmctl.planning.view import PlannerView
-from swarmctl.wire.grid import Cell, apply_action
+from swarmctl.wire.grid import ACTIONS, STAY, Cell
 from swarmctl.wire.sensor import Observation, SensorModel
 
 STOP_WHEN = ("explored", "victims")
@@ -108,6 +108,8 @@ class MissionEngine:
         self._collided: frozenset[str] = frozenset()
         self._started = False
         self._reachable_key: tuple[int, int, tuple[str, ...]] | None = None
+        #: (belief.closed, live agents, frontier cell) of the last search that found one
+        self._frontier_proof: tuple[int, tuple[str, ...], int] | None = None
         #: Eq. 20 of a step that found no victim, indexed by failed * 4 + refused * 2 + revisit:
         #: step_reward's own answers, asked once, so scoring a step is mostly table lookups
         self._plain_rewards = tuple(
@@ -171,9 +173,9 @@ class MissionEngine:
             raise RuntimeError("engine already started")
         self._started = True
         self.planner.reset(self.config.shape, self.config.agents, self.config.n_victims)
-        for a in self.live:
-            self._visited.add(self.positions[a])
-            self._observe(a, observations[a])
+        live = list(self.live)
+        self._visited.update(self.positions[a] for a in live)
+        self._observe(live, [observations[a] for a in live])
         self._check_done()
 
     def decide(self) -> dict[str, Cell]:
@@ -188,7 +190,12 @@ class MissionEngine:
         proposed: dict[str, Cell] = {}
         for a in live:
             here = positions[a]
-            nxt = apply_action(here, int(actions.get(a, 0)))
+            action = int(actions.get(a, STAY))
+            if action == STAY:  # staying needs no check: the agent keeps its cell either way
+                proposed[a] = here
+                continue
+            dr, dc = ACTIONS[action]  # grid.apply_action, without the call
+            nxt = (here[0] + dr, here[1] + dc)
             proposed[a] = nxt if allowed(here, nxt) else here
         end, refused = resolve(live, positions, proposed)
         self._refused = frozenset(refused)
@@ -225,7 +232,7 @@ class MissionEngine:
             ) from None
         self.step += 1
         walls, revisits = self._move(agents, pending, perceived)
-        found = [self._observe(a, obs) for a, obs in zip(agents, perceived, strict=True)]
+        found = self._observe(agents, perceived)
         depleted = self._drain_battery(agents)
         rewards = self._score(agents, walls, revisits, found, depleted)
         self.planner.learn(self.view(), rewards, frozenset(depleted))
@@ -251,10 +258,11 @@ class MissionEngine:
         revisits: list[str] = []
         for a, obs in zip(agents, perceived, strict=True):
             before, intended = pending[a]
-            cell = obs.cell
-            reached = (int(cell[0]), int(cell[1]))
+            reached = obs.cell  # plain ints (Observation makes them so)
             if reached != before:
                 moves[a] += 1
+                if reached != intended:  # not the granted move (fly: a drift): see below
+                    self._frontier_proof = None
                 if reached in visited:
                     revisits_of[a] += 1
                     revisits.append(a)
@@ -323,14 +331,15 @@ class MissionEngine:
         """A lost agent is back at ``observation.cell``: it perceives and decides again."""
         if agent not in self.lost:
             raise ValueError(f"{agent} is not lost")
-        cell = (int(observation.cell[0]), int(observation.cell[1]))
+        cell = observation.cell
         if any(self.positions[b] == cell for b in self.live):
             raise ValueError(f"{agent} rejoins on the cell of another agent: {cell}")
         self.lost.discard(agent)
+        self._frontier_proof = None  # it comes back elsewhere: its old cells may be cut off
         self.live = tuple(a for a in self.config.agents if a in self.live or a == agent)
         self.positions[agent] = cell
         self._visited.add(cell)
-        self._observe(agent, observation)
+        self._observe([agent], [observation])
         if self.done and self.done_reason == "fleet_lost":
             self.done, self.done_reason = False, ""
         self._check_done()
@@ -341,20 +350,21 @@ class MissionEngine:
         self._pending.pop(agent, None)
         self.planner.remove(agent)
 
-    def _observe(self, agent: str, obs: Observation) -> list[Cell]:
-        """Integrate one perception into the shared belief; the victims it found first (credited
-        to ``agent`` at this step, so a victim two UAVs see counts once)."""
-        belief = self.belief
-        belief.integrate(obs)
-        belief.blacklist_unobservable(self.positions[agent])
-        if not obs.victims:
-            return []
-        found = []
-        for v in obs.victims:
-            v = (int(v[0]), int(v[1]))
-            if v not in self.found_victims:
-                self.found_victims[v] = (agent, self.step)
-                found.append(v)
+    def _observe(self, agents: list[str], perceived: list[Observation]) -> list[list[Cell]]:
+        """Integrate each agent's perception into the shared belief, in fleet order; per agent
+        the victims it found first (credited to it at this step, so a victim two UAVs see
+        counts once). One call for the fleet, not one per agent: joint steps are the
+        environments' hot loop."""
+        positions, known = self.positions, self.found_victims
+        self.belief.perceive(perceived, [positions[a] for a in agents])
+        found: list[list[Cell]] = []
+        for agent, obs in zip(agents, perceived, strict=True):
+            new: list[Cell] = []
+            for v in obs.victims:
+                if v not in known:
+                    known[v] = (agent, self.step)
+                    new.append(v)
+            found.append(new)
         return found
 
     def has_reachable_frontier(self) -> bool:
@@ -364,10 +374,27 @@ class MissionEngine:
         agents stay the same: agents only move between known-free neighbours, and such a move
         can be undone, so the cells they can reach do not change. Remembering it spares the
         search in the steps that see nothing new (the environments' random agents, mostly).
+
+        The last search's answer also outlives belief changes that turn no known-free cell
+        blocked (``belief.closed`` unchanged), for the same live agents, if they all stood on
+        known-free cells: the known-free cells then only grew and every move since can be
+        undone, so the cell the search reached the frontier from is still reachable, and while
+        the frontier cell it found is still one and not blacklisted, a new search would find
+        a goal too. (A UAV that ends a step on a cell it was not granted drops that answer.)
         """
         belief = self.belief
         key = (belief.version, len(belief.blacklist), self.live)
         if key == self._reachable_key:
+            return True
+        proof = self._frontier_proof
+        if (
+            proof is not None
+            and proof[0] == belief.closed
+            and proof[1] == self.live
+            and proof[2] in belief.frontier.cells
+            and proof[2] not in belief.blacklist
+        ):
+            self._reachable_key = key
             return True
         if not belief.frontier.cells - belief.blacklist:
             return False
@@ -379,6 +406,10 @@ class MissionEngine:
                 starts, belief.frontier.cells, 1, excluded=belief.blacklist
             )
             found = bool(search.goals)
+            cells = belief.cells
+            if found and all(cells[i] == FREE for i in starts):
+                # every agent on a known-free cell: the moves that follow stay reversible
+                self._frontier_proof = (belief.closed, self.live, int(search.goals[0][0]))
         self._reachable_key = key if found else None
         return found
 
