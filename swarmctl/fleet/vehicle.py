@@ -706,7 +706,8 @@ class Vehicle:
         """Replace the velocity feed-forward of the target being streamed (the guard already
         accepted its position); no-op while nothing is streamed."""
         t = self._stream.target
-        if t is not None:
+        if t is not None and (t.vn_mps, t.ve_mps, t.vd_mps) != velocity_ned:
+            # unchanged (a UAV holding its cell: zero), the target and its built message stay
             self._stream.target = dataclasses.replace(
                 t, vn_mps=velocity_ned[0], ve_mps=velocity_ned[1], vd_mps=velocity_ned[2]
             )
