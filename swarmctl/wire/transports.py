@@ -88,8 +88,8 @@ class UdpTransport(Transport):
 
     The socket is the loop's own reader, and each wake-up drains what is queued (up to
     ``READS_PER_WAKE`` datagrams): asyncio's datagram transport takes one datagram per cycle of
-    the loop (a poll of every socket, the timers), which cost 4x the CPU per datagram of
-    draining (``benchmarks/bench_udp_read.py``: 19.4 against 4.3 us) and 12 % of the
+    the loop (a poll of every socket, the timers), which cost 4.6x the CPU per datagram of
+    draining (``benchmarks/bench_udp_read.py``: 19.4 against 4.3 us) and about 13 % of the
     controller's CPU on one shared network of 250 vehicles (docs/fly.md, "Fleet scale").
     Sends go straight to the socket; one the kernel cannot take now is dropped and counted, as
     a network would drop it, where asyncio would queue it unbounded."""
