@@ -36,7 +36,8 @@ def home_moves(
     A UAV whose home is not reachable on known-free cells holds (the caller lands it).
     """
     fields = fields or HomeFields()
-    dist_to = {uid: fields.to(known_free, homes[uid]) for uid in positions}
+    fields.over(known_free)
+    dist_to = {uid: fields.to(homes[uid]) for uid in positions}
     order = sorted(positions, key=lambda uid: (_remaining(dist_to[uid], positions[uid]), uid))
     # a UAV moves only into a cell nobody holds or has claimed, so no two swap cells
     claimed: set[Cell] = set(others) | set(positions.values())
@@ -71,16 +72,21 @@ class HomeFields:
     stream with it, for 0.2-0.5 s per step (``benchmarks/bench_fleet.py``)."""
 
     def __init__(self) -> None:
-        self._free: bytes = b""
+        self._known_free = np.zeros((0, 0), dtype=bool)
+        self._key = b""
         self._fields: dict[Cell, np.ndarray] = {}
 
-    def to(self, known_free: np.ndarray, home: Cell) -> np.ndarray:
+    def over(self, known_free: np.ndarray) -> None:
+        """The known-free cells of this step (once per step: comparing them is the cost)."""
         key = known_free.tobytes()
-        if key != self._free:
-            self._free, self._fields = key, {}
+        if key != self._key or known_free.shape != self._known_free.shape:
+            self._known_free, self._key, self._fields = known_free.copy(), key, {}
+
+    def to(self, home: Cell) -> np.ndarray:
+        """The distance field to ``home`` over the cells given to :meth:`over`."""
         field = self._fields.get(home)
         if field is None:
-            field = self._fields[home] = _field(known_free, home)
+            field = self._fields[home] = _field(self._known_free, home)
         return field
 
 

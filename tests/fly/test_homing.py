@@ -62,11 +62,14 @@ def test_two_uavs_face_to_face_never_pass_through_each_other():
 def test_distance_fields_are_reused_while_the_known_cells_stay_the_same():
     free = _corridor()
     fields = HomeFields()
-    first = fields.to(free, (1, 1))
-    assert fields.to(free.copy(), (1, 1)) is first
+    fields.over(free)
+    first = fields.to((1, 1))
+    fields.over(free.copy())
+    assert fields.to((1, 1)) is first
     wider = free.copy()
     wider[2, 1] = True
-    again = fields.to(wider, (1, 1))
+    fields.over(wider)
+    again = fields.to((1, 1))
     assert again is not first and again[2, 1] == 1
     positions, homes = {"a": (3, 7), "b": (1, 4)}, {"a": (1, 1), "b": (1, 2)}
     assert home_moves(free, positions, homes, fields=fields) == home_moves(free, positions, homes)
