@@ -55,7 +55,10 @@ SET_POSITION_TARGET_LOCAL_NED = 84
 CONTROLLER_SYSID = 255
 #: MAVSDK sizes tried, up to the benchmark's N (each in its own process, bounded)
 MAVSDK_STEPS = (8, 16, 32, 64, 128, 250)
-#: wall seconds a flight may take beyond its search window (connect, preflight, homecoming)
+#: wall seconds a flight may take beyond its search window, besides a homecoming as long as the
+#: window: the fleet flies home along the cells it searched, so the way back takes about as long
+#: as the way out, and the landings queue at the start rows (128 vehicles in the 40x40 hall:
+#: 34 s home, then 22 s of touchdowns; a bound of window + 60 s cancelled that flight)
 FLIGHT_MARGIN_S = 60.0
 
 
@@ -189,7 +192,7 @@ def run_controller(mission: Path, n: int, window_s: float, logs: Path) -> dict[s
                     out=io.StringIO(),
                 )
             ),
-            window_s + FLIGHT_MARGIN_S,
+            2 * window_s + FLIGHT_MARGIN_S,
         )
     )
     r1, wall = resource.getrusage(resource.RUSAGE_SELF), time.monotonic() - w0
