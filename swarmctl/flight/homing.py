@@ -90,11 +90,6 @@ class HomeFields:
         return field
 
 
-def reachable_home(known_free: np.ndarray, position: Cell, home: Cell) -> bool:
-    """True when ``home`` can be reached from ``position`` over known-free cells."""
-    return _remaining(_field(known_free, home), position) >= 0
-
-
 def _field(known_free: np.ndarray, home: Cell) -> np.ndarray:
     passable = known_free.copy()
     passable[home] = True

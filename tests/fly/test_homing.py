@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarmctl.flight.homing import HomeFields, home_moves, reachable_home
+from swarmctl.flight.homing import HomeFields, home_moves
 from swarmctl.wire.grid import move_allowed
 
 
@@ -40,7 +40,7 @@ def test_homing_follows_known_free_cells_only():
     # the straight line from (3, 7) to (1, 1) crosses unknown cells: the path turns the corner
     first = home_moves(free, {"a": (3, 7)}, {"a": (1, 1)})
     assert first == {"a": (2, 7)}
-    assert not reachable_home(free, (0, 0), (1, 1))
+    # (0, 0) is not known free: no way home from there, so the UAV holds (the caller lands it)
     assert home_moves(free, {"a": (0, 0)}, {"a": (1, 1)}) == {"a": (0, 0)}
 
 
