@@ -117,7 +117,7 @@ class Vehicle:
         self.mode_name = ""
         self.system_status = 0
         self.battery_percent: float | None = None
-        #: the lowest battery reading while in the air (a simulated battery may refill on disarm)
+        #: the lowest battery reading while armed (a simulated battery may refill on disarm)
         self.battery_min_percent: float | None = None
         self.home_known = False
         self.time_boot_s: float | None = None
@@ -367,12 +367,13 @@ class Vehicle:
 
     def _battery_reading(self, remaining: int) -> None:
         """-1 means the autopilot does not know yet (ArduPilot before its battery monitor
-        starts): unknown, not empty. The in-flight minimum stops once landed, as PX4's
-        simulated battery refills on disarm."""
+        starts): unknown, not empty. The minimum is kept while armed, as PX4's simulated
+        battery refills on disarm; a battery armed on the ground after the touchdown still
+        drains, so the minimum does not stop at the landing."""
         if remaining < 0:
             return
         self.battery_percent = float(remaining)
-        if self.in_air and (
+        if self.armed and (
             self.battery_min_percent is None or remaining < self.battery_min_percent
         ):
             self.battery_min_percent = float(remaining)

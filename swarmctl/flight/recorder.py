@@ -143,7 +143,7 @@ class Recorder:
 
 
 def _battery_figure(u: Uav) -> float | None:
-    """The lowest reading in flight: PX4's simulated battery refills on disarm, so the last
+    """The lowest reading while armed: PX4's simulated battery refills on disarm, so the last
     reading of a landed UAV says nothing of what the flight used."""
     v = u.vehicle
     return v.battery_min_percent if v.battery_min_percent is not None else v.battery_percent

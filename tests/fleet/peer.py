@@ -49,6 +49,7 @@ class PeerState:
     commands: list[mavlink.MAVLink_message] = field(default_factory=list)
     #: setpoints received before each command, in command order
     setpoints_before_command: list[int] = field(default_factory=list)
+    battery_percent: int = 80
     heartbeats_from_gcs: int = 0
     signed_from_gcs: int = 0
     refused_from_gcs: int = 0
@@ -137,7 +138,9 @@ class PeerAutopilot(asyncio.DatagramProtocol):
         self.send(self.mav.local_position_ned_encode(boot_ms, n, e, d, 0, 0, 0))
         health = (1 << 28) if self.config.ready else 0
         self.send(
-            self.mav.sys_status_encode(health, health, health, 0, 12000, -1, 80, 0, 0, 0, 0, 0, 0)
+            self.mav.sys_status_encode(
+                health, health, health, 0, 12000, -1, s.battery_percent, 0, 0, 0, 0, 0, 0
+            )
         )
         ekf = (16 if self.config.ready else 0) | (0 if self.config.ready else 128)
         self.send(self.mav.ekf_status_report_encode(ekf, 0, 0, 0, 0, 0))

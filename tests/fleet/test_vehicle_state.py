@@ -117,6 +117,31 @@ async def test_state_comes_from_the_autopilot_and_listeners_see_the_companion(li
     assert len(scans) == 1 and scans[0].get_srcComponent() == 191
 
 
+async def test_the_battery_minimum_is_kept_while_armed_and_not_after_a_refill(link):
+    """PX4's simulated battery is full again once disarmed; a battery armed on the ground after
+    the touchdown still drains, and that reading counts."""
+    async with PeerAutopilot(link.local_address, PeerConfig(heartbeat_hz=20)) as peer:
+        async with Vehicle(link, 1) as v:
+            await v.wait_connected(2.0)
+            peer.state.battery_percent = 60  # disarmed: not what a flight used
+            assert await until(lambda: v.battery_percent == 60, 5.0)
+            assert v.battery_min_percent is None
+            peer.state.armed, peer.state.battery_percent = True, 90
+            peer.state.position = [0.0, 0.0, -2.0]
+            assert await until(lambda: v.in_air and v.battery_percent == 90, 5.0)
+            peer.state.battery_percent = 70
+            assert await until(lambda: v.battery_min_percent == 70, 5.0)
+            peer.state.position = [0.0, 0.0, 0.0]  # down, still armed, still draining
+            assert await until(lambda: not v.in_air and v.armed, 5.0)
+            peer.state.battery_percent = 69
+            assert await until(lambda: v.battery_min_percent == 69, 5.0)
+            peer.state.armed = False
+            assert await until(lambda: not v.armed, 5.0)
+            peer.state.battery_percent = 100  # the refill
+            assert await until(lambda: v.battery_percent == 100, 5.0)
+            assert v.battery_min_percent == 69
+
+
 async def test_not_ready_vehicle_times_out_naming_the_system(link):
     from swarmctl.fleet import VehicleTimeoutError
 

@@ -12,7 +12,6 @@ os.environ.setdefault("MAVLINK20", "1")
 import pytest
 from pymavlink import mavutil
 
-import sitl_mock
 from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main
 from swarmctl.mission import load_mission
@@ -29,25 +28,10 @@ def _fly(tmp: Path, *args: str) -> tuple[int, Path]:
     return code, flight
 
 
-#: the embedded mock fleet each ``flight`` flew, by its record folder
-_MOCKS: dict[Path, sitl_mock.MockFleet] = {}
-
-
 @pytest.fixture(scope="module", params=["px4", "ardupilot"])
 def flight(request, tmp_path_factory):
-    """One quickstart flight per flavour; its mock's vehicles are kept in ``_MOCKS``."""
-    fleets: list[sitl_mock.MockFleet] = []
-
-    class Kept(sitl_mock.MockFleet):
-        def __init__(self, config):
-            super().__init__(config)
-            fleets.append(self)
-
     tmp = tmp_path_factory.mktemp(f"fly-{request.param}")
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(sitl_mock, "MockFleet", Kept)
-        code, path = _fly(tmp, "--autopilot", request.param)
-    (_MOCKS[path],) = fleets
+    code, path = _fly(tmp, "--autopilot", request.param)
     return request.param, code, path
 
 
@@ -142,12 +126,13 @@ def test_fly_sends_a_feed_forward_along_the_move(flight):
     assert min(speeds) == 0.0  # at the centres (and during take-off) it is zero
 
 
-def test_the_battery_figure_is_the_lowest_in_flight_though_px4_refills_on_disarm(flight):
-    """PX4's simulated battery refills when disarmed (the mock models it, as PX4 SIH does);
-    the report keeps the lowest reading while in the air, not the last one. Whether a reading
-    after the refill reaches the tlog before the flight ends is a race (the flight ends at the
-    touchdown), so the refill is read off the mock's vehicles."""
-    autopilot, _, path = flight
+def test_the_battery_figure_is_the_lowest_reading_of_the_flight(flight):
+    """The report keeps the lowest reading while armed, not the last one: PX4's simulated
+    battery refills on disarm (the mock models it, tests/sitl_mock/test_streams.py), and
+    whether a reading after the refill reaches the tlog before the flight ends is a race, so
+    "not the last" is proven in tests/fleet/test_vehicle_state.py; here, every reading the
+    flight recorded is at least the report's figure, which is one of them."""
+    _, _, path = flight
     report = json.loads((path / "report.json").read_text())
     log = mavutil.mavlink_connection(str(path / "flight.tlog"))
     lowest: dict[int, int] = {}
@@ -158,9 +143,6 @@ def test_the_battery_figure_is_the_lowest_in_flight_though_px4_refills_on_disarm
         if msg.battery_remaining >= 0:
             sysid = msg.get_srcSystem()
             lowest[sysid] = min(lowest.get(sysid, 100), msg.battery_remaining)
-    vehicles = {v.sysid: v for v in _MOCKS[path].vehicles}
     for u in report["uavs"]:
         assert u["battery_percent"] is not None and u["battery_percent"] < 100
         assert u["battery_percent"] == lowest[u["sysid"]]
-        if autopilot == "px4":  # refilled once landed and disarmed: it ends higher
-            assert vehicles[u["sysid"]].battery_remaining_pct() > u["battery_percent"]
