@@ -14,10 +14,10 @@ from pymavlink import mavutil
 
 from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main
+from swarmctl.debrief.overshoot import max_overshoot_m
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
 from tests.fly.conftest import MISSIONS
-from tests.fly.moves import max_overshoot_m
 
 QUICKSTART = MISSIONS / "quickstart.yaml"
 
