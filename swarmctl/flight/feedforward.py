@@ -14,9 +14,10 @@ from dataclasses import dataclass
 
 #: Default taper distance. The mock's position loop already flies the fastest profile that can
 #: stop in time, so any feed-forward near the target adds overshoot: on the quickstart mission
-#: (2 m cells) a 12-16 m taper overshoots by up to 0.4 m, 24 m by up to 0.27 m, position only by
-#: 0.09 m (docs/fly.md, "Feed-forward"). 32 m keeps a margin inside the 0.3 m arrival tolerance
-#: (tests/fly/test_fly_embedded.py checks it on a flown mission, both flavours).
+#: (2 m cells) a 12-16 m taper overshoots by up to 0.34 m, 24 m by up to 0.23 m, position only
+#: by 0.08 m (``benchmarks/bench_feedforward.py``, docs/fly.md "Feed-forward"). 32 m keeps a
+#: margin inside the 0.3 m arrival tolerance (tests/fly/test_fly_embedded.py checks it on a
+#: flown mission, both flavours).
 DEFAULT_TAPER_M = 32.0
 
 
