@@ -62,9 +62,12 @@ class Commander:
         self.stale_acks = 0
 
     def on_ack(self, msg: mavlink.MAVLink_message) -> None:
-        """Feed a COMMAND_ACK from the target system."""
+        """Feed a COMMAND_ACK from the target system. PX4 and ArduPilot address an ack to the
+        system that sent the command (MAVLink 2 ``target_system``; 0 in MAVLink 1): one
+        addressed to another ground station on the link (a QGroundControl beside us) answers
+        its command, not ours, and is counted stale like an ack of a command not pending."""
         queue = self._pending.get(msg.command)
-        if queue is None:
+        if queue is None or getattr(msg, "target_system", 0) not in (0, self._mav.srcSystem):
             self.stale_acks += 1
         else:
             queue.put_nowait(msg.result)

@@ -1,4 +1,5 @@
-"""COMMAND_LONG retries and ack matching by command id, against a scripted UDP peer."""
+"""COMMAND_LONG retries and ack matching by command id and addressee, against a scripted UDP
+peer."""
 
 from __future__ import annotations
 
@@ -35,6 +36,29 @@ async def test_stale_acks_for_other_commands_are_ignored(link):
             assert info.value.result == 2 and info.value.call == "takeoff"
             assert "DENIED" in str(info.value)
             assert v.stale_acks == 3
+
+
+class OtherGcsAckPeer(PeerAutopilot):
+    """Another ground station on the link armed the vehicle just before: its ACCEPTED ack
+    (addressed to system 200) arrives first, then ours, DENIED."""
+
+    def _command(self, msg):
+        self.state.commands.append(msg)
+        if msg.command == 400:
+            self.send(self.mav.command_ack_encode(400, 0, 0, 0, 200, 190))
+            self.send(self.mav.command_ack_encode(400, 1, 0, 0, msg.get_srcSystem(), 0))
+        else:
+            super()._command(msg)
+
+
+async def test_an_ack_addressed_to_another_ground_station_is_not_ours(link):
+    async with OtherGcsAckPeer(link.local_address, PeerConfig()):
+        async with Vehicle(link, 1, config=FAST) as v:
+            await v.wait_connected(2.0)
+            with pytest.raises(CommandError) as info:
+                await v.arm()
+            assert info.value.result == 1  # TEMPORARILY_REJECTED: ours, not the other's
+            assert v.stale_acks == 1
 
 
 async def test_lost_acks_are_retried_with_increasing_confirmation(link):
