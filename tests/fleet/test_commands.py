@@ -13,22 +13,31 @@ from tests.fleet.peer import PeerAutopilot, PeerConfig
 FAST = VehicleConfig(command_timeout_s=0.1, command_retries=2)
 
 
-class StaleAckPeer(PeerAutopilot):
-    """Answers every takeoff with a pile of stale ARM acks first, then the real (denied) ack."""
+class ScriptedAckPeer(PeerAutopilot):
+    """Answers ``command`` with scripted COMMAND_ACKs instead of its own: each is the delay (s)
+    and the arguments of ``command_ack_encode``."""
+
+    def __init__(self, remote, command: int, acks: list[tuple[float, tuple[int, ...]]]) -> None:
+        super().__init__(remote, PeerConfig())
+        self.scripted, self.acks = command, acks
 
     def _command(self, msg):
-        self.state.commands.append(msg)
-        if msg.command == 22:
-            for _ in range(3):
-                self.send(self.mav.command_ack_encode(400, 0))
-            loop = asyncio.get_running_loop()
-            loop.call_later(0.05, self.send, self.mav.command_ack_encode(22, 2))
-        else:
+        if msg.command != self.scripted:
             super()._command(msg)
+            return
+        self.state.commands.append(msg)
+        for delay_s, args in self.acks:
+            ack = self.mav.command_ack_encode(*args)
+            if delay_s:
+                asyncio.get_running_loop().call_later(delay_s, self.send, ack)
+            else:
+                self.send(ack)
 
 
 async def test_stale_acks_for_other_commands_are_ignored(link):
-    async with StaleAckPeer(link.local_address, PeerConfig()):
+    # every takeoff is answered by a pile of stale ARM acks first, then the real (denied) one
+    acks = [(0.0, (400, 0))] * 3 + [(0.05, (22, 2))]
+    async with ScriptedAckPeer(link.local_address, 22, acks):
         async with Vehicle(link, 1, config=FAST) as v:
             await v.wait_connected(2.0)
             with pytest.raises(CommandError) as info:
@@ -38,21 +47,11 @@ async def test_stale_acks_for_other_commands_are_ignored(link):
             assert v.stale_acks == 3
 
 
-class OtherGcsAckPeer(PeerAutopilot):
-    """Another ground station on the link armed the vehicle just before: its ACCEPTED ack
-    (addressed to system 200) arrives first, then ours, DENIED."""
-
-    def _command(self, msg):
-        self.state.commands.append(msg)
-        if msg.command == 400:
-            self.send(self.mav.command_ack_encode(400, 0, 0, 0, 200, 190))
-            self.send(self.mav.command_ack_encode(400, 1, 0, 0, msg.get_srcSystem(), 0))
-        else:
-            super()._command(msg)
-
-
 async def test_an_ack_addressed_to_another_ground_station_is_not_ours(link):
-    async with OtherGcsAckPeer(link.local_address, PeerConfig()):
+    # another ground station on the link armed the vehicle just before: its ACCEPTED ack
+    # (addressed to system 200) comes first, then ours (to the controller, 255), refused
+    acks = [(0.0, (400, 0, 0, 0, 200, 190)), (0.0, (400, 1, 0, 0, 255, 0))]
+    async with ScriptedAckPeer(link.local_address, 400, acks):
         async with Vehicle(link, 1, config=FAST) as v:
             await v.wait_connected(2.0)
             with pytest.raises(CommandError) as info:
