@@ -27,22 +27,31 @@ class FrontierSet:
         self._cells = cells
         self.cells: set[int] = set()
 
-    def _is_frontier(self, y: int) -> bool:
-        cells = self._cells
-        if cells[y] != UNKNOWN:
-            return False
-        return any(cells[z] == FREE for z in self._faces[y])
-
     def update(self, changed: Iterable[int]) -> None:
-        """Re-examine ``changed`` cells and their edge neighbours after a belief update."""
+        """Re-examine ``changed`` cells and their edge neighbours after a belief update.
+
+        Each cell is examined once, at its first mention (a scan changes a patch of adjacent
+        cells, so most are mentioned several times): the answers depend on the final bytes
+        only, and the set sees the same additions and removals in the same order."""
         faces = self._faces
+        cells = self._cells
         front = self.cells
+        add, discard = front.add, front.discard
+        examined: set[int] = set()
         for x in changed:
             for y in (x, *faces[x]):
-                if self._is_frontier(y):
-                    front.add(y)
+                if y in examined:
+                    continue
+                examined.add(y)
+                if cells[y] == UNKNOWN:
+                    for z in faces[y]:
+                        if cells[z] == FREE:
+                            add(y)
+                            break
+                    else:
+                        discard(y)
                 else:
-                    front.discard(y)
+                    discard(y)
 
 
 def frontier_mask(state: np.ndarray) -> np.ndarray:

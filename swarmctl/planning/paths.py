@@ -128,7 +128,7 @@ def search(
     passable: bytearray | bytes,
     free_value: int,
     sources: Sequence[int],
-    goals: Container[int] = (),
+    goals: Set[int] = frozenset(),
     max_goals: int = 0,
     avoid: Container[int] = (),
     excluded: Container[int] = (),
@@ -148,6 +148,10 @@ def search(
     goal found. With ``budget >= 0`` the search gives up (None) before expanding more cells.
     ``adjacency`` caches the allowed moves of expanded cells across calls (the caller resets
     the entries of cells whose moves a map change may have altered); it is filled as needed.
+
+    The loop is the planners' hottest: a layer is cut to what the budget allows up front,
+    and a cell's edge neighbours are tested against ``goals`` in one ``isdisjoint`` call
+    (most cells border no goal).
     """
     if adjacency is None:
         adjacency = [None] * graph.size
@@ -162,14 +166,16 @@ def search(
     seen_goals: set[int] = set()
     moves = graph.moves
     faces = graph.faces
+    no_goal = goals.isdisjoint
     du = 0
     while layer and not 0 <= max_dist < du:
         nxt: list[int] = []
+        out_of_budget = 0 <= budget < len(layer)
+        if out_of_budget:
+            layer = layer[:budget]
+        budget -= len(layer)
         for u in layer:
-            if budget == 0:
-                return None
-            budget -= 1
-            if goals:
+            if not no_goal(faces[u]):
                 for g in faces[u]:
                     if g in goals and g not in excluded and g not in seen_goals:
                         seen_goals.add(g)
@@ -191,6 +197,8 @@ def search(
                 if v not in parent and v not in avoid:
                     parent[v] = u
                     nxt.append(v)
+        if out_of_budget:
+            return None
         layer = nxt
         du += 1
     return result

@@ -99,6 +99,23 @@ def test_path_finder_budget_only_changes_which_search_runs():
             _same(r, first)
 
 
+def test_search_gives_up_exactly_when_its_budget_runs_out():
+    """A budget cuts the search off, never changes its answer: below some number of expanded
+    cells it gives up (None), from that number on it answers as the unbounded search."""
+    rng = np.random.default_rng(11)
+    shape = (16, 16)
+    graph = grid_graph(shape)
+    cells = _random_map(rng, shape)
+    for q in _queries(rng, cells, 20):
+        ref = search(graph, cells, FREE, **q)
+        answers = [search(graph, cells, FREE, **q, budget=b) for b in range(graph.size + 2)]
+        gave_up = [a is None for a in answers]
+        first = gave_up.index(False)
+        assert not any(gave_up[first:])
+        for a in answers[first:]:
+            _same(a, ref)
+
+
 def test_path_finder_sees_map_changes_after_changed():
     graph = grid_graph((1, 5))
     cells = bytearray([FREE, FREE, FREE, FREE, UNKNOWN])
