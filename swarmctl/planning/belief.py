@@ -73,6 +73,7 @@ class BeliefMap:
         #: frontier cells found unobservable (reached their approach cell, still unknown) or
         #: whose route hit an unseen wall: the shared unreachable-frontier blacklist.
         self.blacklist: set[int] = set()
+        self._framed: tuple[tuple[int, int], np.ndarray] | None = None  # see unknown_framed
 
     def integrate(self, observation: Observation) -> list[int]:
         """Apply one scan; returns the flat cells whose state changed."""
@@ -94,19 +95,24 @@ class BeliefMap:
             if cells[i] != FREE:
                 cells[i] = FREE
                 changed.append(i)
-                self.free_count += 1
+        opened = len(changed)
+        self.free_count += opened
+        closed = []  # known-free cells turned blocked
         for i in blocked:
             old = cells[i]
             if old != BLOCKED:
                 if old == FREE:
-                    self.free_count -= 1
-                    self.closed += 1
+                    closed.append(i)
                 cells[i] = BLOCKED
                 changed.append(i)
         if changed:
             self.version += 1
             self.frontier.update(changed)
-            self.paths.changed(changed)
+        if opened or closed:
+            self.free_count -= len(closed)
+            self.closed += len(closed)
+            # paths run on the known-free cells only: an unknown cell seen blocked moves none
+            self.paths.changed(changed[:opened] + closed if closed else changed[:opened])
         self._applied[id(observation)] = (observation, free, blocked, -1 if flips else self.version)
         return changed
 
@@ -134,6 +140,20 @@ class BeliefMap:
         for f in self.graph.faces[self.graph.index(cell)]:
             if f in front:
                 self.blacklist.add(f)
+
+    def unknown_framed(self, radius: int) -> np.ndarray:
+        """``(rows + 2 radius, cols + 2 radius)`` bool, read-only: the unknown cells, in a frame
+        of ``radius`` cells counted known. Cached per version: every UAV that picks a target
+        in one joint step scores its candidates on the same map, and building the frame costs
+        more than scoring a dozen candidates."""
+        key = (self.version, radius)
+        if self._framed is None or self._framed[0] != key:
+            rows, cols = self.shape
+            framed = np.zeros((rows + 2 * radius, cols + 2 * radius), dtype=bool)
+            framed[radius : radius + rows, radius : radius + cols] = self.state == UNKNOWN
+            framed.setflags(write=False)
+            self._framed = (key, framed)
+        return self._framed[1]
 
     def is_free(self, cell: Cell) -> bool:
         return self.cells[self.graph.index(cell)] == FREE

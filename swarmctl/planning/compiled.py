@@ -29,6 +29,8 @@ _FACES = tuple(d for d in ACTIONS[1:] if not (d[0] and d[1]))
 _OPPOSITE = np.array([_FACES.index((-dr, -dc)) for dr, dc in _FACES], dtype=np.int32)
 # position of a cell no BFS reached; 4 x it + a face still fits the int32 of positions
 _UNREACHED = np.iinfo(np.int32).max // 8
+#: from this many positions on, Tree.distances gathers from a depth table instead of searching
+_GATHER_FROM = 64
 
 
 @dataclass(frozen=True)
@@ -168,14 +170,14 @@ class CompiledGrid:
 class Tree:
     """One BFS: cells in visiting order, their parents, and (lazily) the distance layers."""
 
-    __slots__ = ("order", "pred", "pos", "_root", "_next", "_bounds")
+    __slots__ = ("order", "pred", "pos", "_root", "_next", "_bounds", "_depth")
 
     def __init__(self, order: np.ndarray, pred: np.ndarray, root: int) -> None:
         self.order = order  # reached cells in BFS order, sources first
         self.pred = pred  # parent of each reached cell; ``root`` (the super-source) for sources
         self._root = root
         pos = np.full(root + 1, _UNREACHED, dtype=np.int32)
-        pos[order] = np.arange(order.size)
+        pos[order] = np.arange(order.size, dtype=np.int32)
         pos[root] = -1
         # Parents' positions never decrease along a BFS order, so the layer after the one
         # starting at position x starts at _next[x] = the number of cells whose parent lies
@@ -184,13 +186,25 @@ class Tree:
         pos[root] = _UNREACHED
         self.pos = pos  # position of each cell in ``order`` (_UNREACHED if not reached)
         self._bounds = [0]  # start positions of layers 0, 1, ... (extended on demand)
+        self._depth: np.ndarray | None = None  # see _depths
 
     def _extend(self, layers: int = -1, position: int = -1) -> None:
-        bounds, n, after = self._bounds, self.order.size, self._next.item
+        """Layer starts up to ``layers`` layers or past ``position`` (one of the two), one
+        ``_next`` read per layer: a layer that starts before the end is never empty, so each
+        read moves on, and a far search walks a hundred layers of a 128x128 map this way."""
+        bounds, after, append = self._bounds, self._next.item, self._bounds.append
         start = bounds[-1]
-        while start < n and (len(bounds) <= layers or start <= position):
+        if position >= 0:  # a position of ``order``: the layers before it end before the end
+            while start <= position:
+                start = after(start)
+                append(start)
+            return
+        n = self.order.size
+        for _ in range(layers + 1 - len(bounds)):
+            if start >= n:
+                return
             start = after(start)
-            bounds.append(start)
+            append(start)
 
     def layer_start(self, layer: int) -> int:
         """Position in ``order`` of the first cell at distance ``layer`` (size if none)."""
@@ -198,10 +212,25 @@ class Tree:
         return self._bounds[layer] if layer < len(self._bounds) else self.order.size
 
     def distances(self, positions: np.ndarray) -> np.ndarray:
-        """Steps from the nearest source of the cells at ``positions`` of ``order``."""
+        """Steps from the nearest source of the cells at ``positions`` of ``order``.
+
+        A few positions are looked up in the layer starts; many (a planner reading every
+        reachable frontier's distance) are gathered from :meth:`_depths`, several times faster
+        than thousands of binary searches."""
         if positions.size:
             self._extend(position=int(positions.max()))
-        return np.searchsorted(self._bounds, positions, side="right") - 1
+        if positions.size < _GATHER_FROM:
+            return np.searchsorted(self._bounds, positions, side="right") - 1
+        return self._depths()[positions]
+
+    def _depths(self) -> np.ndarray:
+        """The distance of every position before the last layer start found so far (cached
+        until the layers are extended)."""
+        bounds = self._bounds
+        if self._depth is None or self._depth.size != bounds[-1]:
+            starts = np.array(bounds)
+            self._depth = np.repeat(np.arange(starts.size - 1), np.diff(starts))
+        return self._depth
 
     def path_to(self, cell: int) -> list[int]:
         """Cells from the first step after the source to ``cell`` (empty for a source)."""

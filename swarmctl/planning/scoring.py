@@ -7,7 +7,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from swarmctl.planning.belief import UNKNOWN, BeliefMap
+from swarmctl.planning.belief import BeliefMap
 from swarmctl.planning.navigation import Goal
 
 
@@ -22,14 +22,16 @@ def information_gains(
     """Per flat cell of ``cells``: the unknown cells of the ``(2 radius + 1)^2`` square around
     it, clipped to the map, not counting those of the squares around ``covered_around`` (the
     new cells a UAV could see there that no other UAV's target already shows)."""
-    rows, cols = belief.shape
+    cols = belief.shape[1]
     side = 2 * radius + 1
     width = cols + 2 * radius
-    unknown = np.zeros((rows + 2 * radius, width), dtype=bool)
-    unknown[radius : radius + rows, radius : radius + cols] = belief.state == UNKNOWN
-    for t in covered_around:
-        tr, tc = divmod(t, cols)
-        unknown[tr : tr + side, tc : tc + side] = False  # the square around t, padded frame
+    unknown = belief.unknown_framed(radius)
+    covered = list(covered_around)
+    if covered:
+        unknown = unknown.copy()
+        for t in covered:
+            tr, tc = divmod(t, cols)
+            unknown[tr : tr + side, tc : tc + side] = False  # the square around t, padded frame
     window = (np.arange(side)[:, None] * width + np.arange(side)[None, :]).reshape(-1)
     r, c = np.divmod(np.asarray(cells, dtype=np.int64), cols)
     return unknown.reshape(-1)[(r * width + c)[:, None] + window].sum(axis=1)

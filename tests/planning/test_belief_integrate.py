@@ -93,3 +93,72 @@ def test_perceive_gives_the_belief_of_integrate_and_blacklist_one_by_one():
             single.integrate(obs)
             single.blacklist_unobservable(cell)
         assert _state(batched) == _state(single)
+
+
+def _collapsing_maze_walk(seed: int):
+    """A belief fed the scans of random cells of a 24x24 maze whose cells collapse at 50 s
+    (known-free cells turn blocked): yields after every integration."""
+    blocked = generate("maze", seed, rows=24, cols=24)
+    free = np.argwhere(~blocked)
+    rng = np.random.default_rng(seed)
+    fallen = tuple((int(r), int(c)) for r, c in free[rng.choice(len(free), 30, replace=False)])
+    world = World(blocked, [], [Collapse(fallen, at_s=50.0)])
+    belief = BeliefMap(world.shape, SENSOR)
+    for k in range(300):
+        r, c = free[int(rng.integers(len(free)))]
+        belief.integrate(world.observe((int(r), int(c)), 0.0 if k < 150 else 60.0, SENSOR))
+        yield belief, rng
+
+
+def test_information_gains_from_the_cached_frame_equal_a_count_on_the_current_map():
+    from swarmctl.planning.scoring import information_gains
+
+    for belief, rng in _collapsing_maze_walk(5):
+        rows, cols = belief.shape
+        cells = rng.choice(rows * cols, 12, replace=False).tolist()
+        covered = rng.choice(rows * cols, 2, replace=False).tolist()
+        for radius in (1, 2):
+            unknown = belief.state == 0
+            hidden = np.zeros_like(unknown)
+            for t in covered:
+                tr, tc = divmod(t, cols)
+                hidden[
+                    max(0, tr - radius) : tr + radius + 1, max(0, tc - radius) : tc + radius + 1
+                ] = True
+            counts = []
+            for i in cells:
+                r, c = divmod(i, cols)
+                window = (
+                    slice(max(0, r - radius), r + radius + 1),
+                    slice(max(0, c - radius), c + radius + 1),
+                )
+                counts.append(int((unknown[window] & ~hidden[window]).sum()))
+            assert information_gains(belief, cells, radius, covered).tolist() == counts
+            plain = [
+                int(
+                    unknown[
+                        max(0, i // cols - radius) : i // cols + radius + 1,
+                        max(0, i % cols - radius) : i % cols + radius + 1,
+                    ].sum()
+                )
+                for i in cells
+            ]
+            assert information_gains(belief, cells, radius).tolist() == plain
+
+
+def test_path_searches_after_integrations_equal_searches_on_a_fresh_copy_of_the_map():
+    """The belief tells its path finder only the cells that turned known-free or stopped being
+    so (an unknown cell seen blocked moves no path): its searches stay those of a fresh one."""
+    from swarmctl.planning.paths import PathFinder
+
+    for belief, rng in _collapsing_maze_walk(6):
+        free = np.flatnonzero(np.frombuffer(belief.cells, dtype=np.uint8) == FREE)
+        fresh = PathFinder(belief.graph, bytearray(belief.cells), FREE)
+        sources = [int(x) for x in rng.choice(free, 2, replace=False)]
+        goals = frozenset(belief.frontier.cells)
+        for k in (1, 0):
+            ours, ref = belief.paths.search(sources, goals, k), fresh.search(sources, goals, k)
+            assert ours.goals == ref.goals
+            assert [ours.path_to(g[2]) for g in ours.goals] == [
+                ref.path_to(g[2]) for g in ref.goals
+            ]

@@ -171,3 +171,20 @@ def test_path_finder_keeps_at_most_max_trees_while_the_map_is_unchanged():
     for source in range(30):
         assert finder.search([source], {35}).goals[0][0] == 35
     assert len(finder._trees) == finder.max_trees
+
+
+def test_tree_distances_of_many_positions_equal_those_asked_one_by_one():
+    """Many positions are gathered from the tree's depth table, a few looked up in its layer
+    starts: both give every cell's BFS distance, in any order and after the layers grew."""
+    blocked = generate("maze", 2, rows=41, cols=41)
+    passable = ~blocked
+    free = np.flatnonzero(passable.reshape(-1))
+    field = distance_field(passable, [divmod(int(free[0]), 41)]).reshape(-1)
+    finder = PathFinder(grid_graph(blocked.shape), bytearray(passable.reshape(-1)), 1, budget=0)
+    tree = finder.search([int(free[0])]).parent
+    rng = np.random.default_rng(3)
+    near = np.arange(70)  # the layers of the first 70 positions only, then all of them
+    assert tree.distances(near).tolist() == field[tree.order[near]].tolist()
+    every = rng.permutation(tree.order.size)
+    one_by_one = [int(tree.distances(np.array([p]))[0]) for p in every]
+    assert tree.distances(every).tolist() == one_by_one == field[tree.order[every]].tolist()
