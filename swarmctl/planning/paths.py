@@ -240,7 +240,9 @@ class PathFinder:
                 adjacency[u] = None
         if self._stale is not None:
             self._stale.extend(cells)
-            if len(self._stale) > self.graph.size // 16:  # rewriting all is cheaper
+            # past a 64th of the map, rewriting every slot is cheaper than updating these
+            # (timed: 128x128 rewrite 162 us, update of 256 cells 132, of 512 cells 284 us)
+            if len(self._stale) > self.graph.size // 64:
                 self._stale = None
 
     def search(
