@@ -181,3 +181,20 @@ def test_decisions_since_gives_one_joint_step_and_a_copy(rooms):
     engine.decide()
     assert [s for s, *_ in engine.decisions_since(nxt)] == [1, 1]
     assert engine.trace[:2] == tuple(engine.decisions_since(before)[:2])
+
+
+def test_cme_utility_is_the_product_of_one_discount_per_assigned_target_in_order():
+    """Burgard's discounted utility, all pairs at once, equals multiplying the discounts of the
+    assigned targets one after another (bit for bit: the planner's argmax sees equal floats)."""
+    from swarmctl.planning.algorithms.cme import discounted_utility
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        points = rng.integers(0, 30, (int(rng.integers(1, 17)), 2)).astype(float)
+        assigned = rng.integers(0, 30, (int(rng.integers(0, 8)), 2)).astype(float)
+        radius = float(rng.choice([2.5, 3.0, 5.0]))
+        expect = np.ones(points.shape[0])
+        for t in assigned:
+            near = 1.0 - np.hypot(*(points - t).T) / radius
+            expect *= 1.0 - np.maximum(near, 0.0)
+        assert discounted_utility(points, assigned, radius).tobytes() == expect.tobytes()

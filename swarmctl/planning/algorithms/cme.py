@@ -39,12 +39,15 @@ class CMEParams:
 
 
 def discounted_utility(points: np.ndarray, assigned: np.ndarray, radius: float) -> np.ndarray:
-    """Burgard's utility: ``prod over assigned t' of (1 - P(|t - t'|))``."""
-    u = np.ones(points.shape[0])
-    for t in assigned:
-        d = np.sqrt(((points - t) ** 2).sum(axis=1))
-        u *= 1.0 - np.clip(1.0 - d / radius, 0.0, None)
-    return u
+    """Burgard's utility: ``prod over assigned t' of (1 - P(|t - t'|))``.
+
+    All pairs at once (one numpy call per step instead of one per assigned target: a UAV
+    choosing among 16 candidates with 7 other targets paid more in calls than in arithmetic);
+    the product runs over the assigned targets in their order, as the loop it replaces did."""
+    if assigned.shape[0] == 0:
+        return np.ones(points.shape[0])
+    d = np.sqrt(((points[None, :, :] - assigned[:, None, :]) ** 2).sum(axis=2))
+    return (1.0 - np.clip(1.0 - d / radius, 0.0, None)).prod(axis=0)
 
 
 class CME(FrontierPlanner):
