@@ -13,7 +13,7 @@ import argparse
 import resource
 import sys
 
-from swarmctl.bench.runs import BenchConfig, run_bench, suite_missions
+from swarmctl.bench.runs import BenchConfig, computed_once, run_bench, suite_missions
 from swarmctl.planning.registry import ALGORITHMS
 
 TARGET_WALL_S = 30.0
@@ -32,10 +32,20 @@ def main(argv: list[str] | None = None) -> int:
     )
     result = run_bench(config)
     runs = len(missions) * len(ALGORITHMS) * args.runs
-    per_algorithm = {
-        alg: sum(r.compute_time_s for s in result.scenarios for r in s.by_algorithm(alg))
+    # a planner that draws nothing from its seed is computed once per scenario (its runs are
+    # one run, repeated): count what was computed
+    computed = {
+        alg: [
+            r
+            for s in result.scenarios
+            for r in s.by_algorithm(alg)
+            if not computed_once(config, alg) or r.run == 0
+        ]
         for alg in ALGORITHMS
     }
+    per_algorithm = {alg: sum(r.compute_time_s for r in rs) for alg, rs in computed.items()}
+    computed_runs = sum(len(rs) for rs in computed.values())
+    decisions = sum(r.decisions for rs in computed.values() for r in rs)
     own = resource.getrusage(resource.RUSAGE_SELF)
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     self_kb, child_kb = own.ru_maxrss, children.ru_maxrss  # KiB on Linux; largest child
@@ -52,8 +62,13 @@ def main(argv: list[str] | None = None) -> int:
         f"CPU time           {cpu_s:8.1f} s   ({cpu_s / (args.jobs * result.wall_time_s):.0%} of "
         f"{args.jobs} CPUs over the wall time; less means other load on the machine)"
     )
-    print(f"UAV decisions      {result.decisions:8d}   (one per live UAV per joint step)")
-    print(f"decisions / s      {result.decisions / result.wall_time_s:8.0f}   (wall, all workers)")
+    once = [alg for alg in ALGORITHMS if computed_once(config, alg)]
+    print(
+        f"runs computed      {computed_runs:8d}   (the others repeat the one run of a planner "
+        f"that draws nothing from its seed: {', '.join(once)})"
+    )
+    print(f"UAV decisions      {decisions:8d}   (computed; one per live UAV per joint step)")
+    print(f"decisions / s      {decisions / result.wall_time_s:8.0f}   (wall, all workers)")
     print(
         f"peak RSS           {self_kb / 1024:8.1f} MiB main, {child_kb / 1024:.1f} MiB "
         "largest worker"

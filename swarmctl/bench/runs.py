@@ -26,7 +26,7 @@ from swarmctl.errors import UserError
 from swarmctl.mission import Mission, load_mission
 from swarmctl.planning.oracle import SeenFrom, lower_bounds, victims_bound
 from swarmctl.planning.qtable import load_tables
-from swarmctl.planning.registry import learns, make_planner
+from swarmctl.planning.registry import learns, make_planner, seed_free
 from swarmctl.wire.grid import Cell
 
 #: Explored-cell checkpoints (joint steps) of the paper's Table 1 and Table 2.
@@ -275,14 +275,33 @@ def _mission_bound(path: str, max_steps: int | None, victims: str = "file") -> L
     return bound
 
 
+def computed_once(config: BenchConfig, algorithm: str) -> bool:
+    """Every run of ``algorithm`` is the same run: it draws nothing from its seed and the
+    victims are the files' (drawn per run, they would differ). Computed once per scenario and
+    repeated with each run's number and seed: the 20 runs of the paper suite's five
+    deterministic planners were half of its CPU time."""
+    return config.victims == "file" and seed_free(algorithm)
+
+
+def _repeated(config: BenchConfig, record: RunRecord) -> list[RunRecord]:
+    """The one computed run of a :func:`computed_once` algorithm as every run of the config."""
+    return [
+        dataclasses.replace(record, run=run, seed=config.seed + run) for run in range(config.runs)
+    ]
+
+
 def _chunks(config: BenchConfig, costs: list[float]) -> list[tuple[int, str, tuple[int, ...]]]:
     """(mission index, algorithm, runs) pieces, about ``_CHUNKS_PER_JOB`` per worker, the
-    costliest missions first so the pool does not wait on one big mission at the end."""
+    costliest missions first so the pool does not wait on one big mission at the end; a
+    :func:`computed_once` algorithm is one piece of run 0."""
     total = len(config.missions) * len(config.algorithms) * config.runs
     size = max(1, math.ceil(total / (config.jobs * _CHUNKS_PER_JOB)))
     out = []
     for m in sorted(range(len(config.missions)), key=lambda i: -costs[i]):
         for algorithm in config.algorithms:
+            if computed_once(config, algorithm):
+                out.append((m, algorithm, (0,)))
+                continue
             for start in range(0, config.runs, size):
                 out.append((m, algorithm, tuple(range(start, min(start + size, config.runs)))))
     return out
@@ -307,6 +326,9 @@ def run_bench(
 
     def collect(m: int, algorithm: str, records: list[RunRecord]) -> None:
         nonlocal done
+        if computed_once(config, algorithm):
+            (record,) = records
+            records = _repeated(config, record)
         results.setdefault((m, algorithm), []).extend(records)
         done += len(records)
         if progress is not None:

@@ -18,6 +18,10 @@ class Planner:
     """
 
     name = "planner"
+    #: the decisions depend on the seed (a random draw somewhere); False: the same for every
+    #: seed, so ``bench`` computes one run of it per scenario and repeats it for the others
+    #: (tests/bench/test_seed_free.py checks each planner declared so against two seeds)
+    draws_from_seed = True
 
     def reset(self, shape: tuple[int, int], agents: tuple[str, ...], n_victims: int) -> None:
         """Called by the engine before the first decision of a mission."""

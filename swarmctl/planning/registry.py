@@ -54,6 +54,11 @@ def learns(name: str) -> bool:
     return issubclass(_lookup(name)[0], QLearningPlanner)
 
 
+def seed_free(name: str) -> bool:
+    """Planner ``name`` decides the same for every seed (it draws nothing at random)."""
+    return not _lookup(name)[0].draws_from_seed
+
+
 def make_planner(name: str, params: Mapping[str, Any] | None = None, seed: int = 0) -> Planner:
     """A fresh planner; ``params`` are validated (UserError names ``planner.params.<key>``)."""
     cls, params_cls = _lookup(name)

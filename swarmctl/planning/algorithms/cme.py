@@ -52,6 +52,7 @@ def discounted_utility(points: np.ndarray, assigned: np.ndarray, radius: float) 
 
 class CME(FrontierPlanner):
     name = "cme"
+    draws_from_seed = False
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief

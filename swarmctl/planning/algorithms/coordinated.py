@@ -23,6 +23,7 @@ class CoordinatedParams(CoordinationParams):
 
 class Coordinated(FrontierPlanner):
     name = "coordinated"
+    draws_from_seed = False
     candidates = 0
     slack = -1
 

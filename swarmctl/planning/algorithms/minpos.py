@@ -29,6 +29,7 @@ class MinPosParams:
 
 class MinPos(FrontierPlanner):
     name = "minpos"
+    draws_from_seed = False
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief

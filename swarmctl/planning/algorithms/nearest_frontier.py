@@ -18,6 +18,7 @@ class NearestFrontierParams:
 
 class NearestFrontier(FrontierPlanner):
     name = "nearest-frontier"
+    draws_from_seed = False
     candidates = 1
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:

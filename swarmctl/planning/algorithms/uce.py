@@ -37,6 +37,7 @@ class UCEParams:
 
 class UCE(FrontierPlanner):
     name = "uce"
+    draws_from_seed = False
 
     def choose(self, agent: str, view: PlannerView, goals: Sequence[Goal]) -> int | None:
         belief = view.belief
