@@ -23,11 +23,12 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from swarmctl.bench.runs import suite_dir
 from swarmctl.debrief import figures, flightlog, summary
 from swarmctl.flight import FlyOptions, fly
 from swarmctl.records import TlogWriter, read_tlog
 
-QUICKSTART = Path(__file__).resolve().parents[1] / "missions" / "quickstart.yaml"
+QUICKSTART = suite_dir() / "quickstart.yaml"
 
 
 def median_s(repeats: int, work: Callable[[], object]) -> float:

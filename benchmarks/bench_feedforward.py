@@ -21,10 +21,11 @@ import math
 import tempfile
 from pathlib import Path
 
+from swarmctl.bench.runs import suite_dir
 from swarmctl.debrief.overshoot import max_overshoot_m
 from swarmctl.flight import FlyOptions, fly
 
-QUICKSTART = Path(__file__).resolve().parents[1] / "missions" / "quickstart.yaml"
+QUICKSTART = suite_dir() / "quickstart.yaml"
 
 
 def fly_once(autopilot: str, taper_m: float, logs: Path) -> tuple[int, float, float]:

@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from swarmctl.bench.runs import suite_dir
 from swarmctl.flight import FlyOptions, fly
 
-MISSIONS = Path(__file__).resolve().parents[1] / "missions"
+MISSIONS = suite_dir()
 PROBE_S = 0.005
 
 

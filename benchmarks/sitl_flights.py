@@ -20,12 +20,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from swarmctl.bench.runs import suite_dir
 from swarmctl.bench.simulate import run_mission
 from swarmctl.cli import main as swarmctl
 from swarmctl.mission import load_mission
 from swarmctl.records import iter_events, read_events
 
-QUICKSTART = Path(__file__).resolve().parents[1] / "missions" / "quickstart.yaml"
+QUICKSTART = suite_dir() / "quickstart.yaml"
 
 
 def fly(kind: str, build: str, speedup: str) -> dict:

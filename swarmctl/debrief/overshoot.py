@@ -48,7 +48,7 @@ def max_overshoot_m(tlog: Path) -> dict[int, float]:
                     if move is not None:
                         d = (target[0] - move.target[0], target[1] - move.target[1])
                         unit = (d[0] / math.hypot(*d), d[1] / math.hypot(*d))
-                    moves[msg.target_system] = _Move(target, unit)
+                    moves[sysid] = _Move(target, unit)
             elif kind in ("COMMAND_LONG", "COMMAND_INT") and move is not None:
                 move.open = False
         elif kind == "LOCAL_POSITION_NED" and p.compid == AUTOPILOT_COMPID:
