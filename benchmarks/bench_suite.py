@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
             r
             for s in result.scenarios
             for r in s.by_algorithm(alg)
-            if not computed_once(config, alg) or r.run == 0
+            if not computed_once(alg, s.victims_drawn) or r.run == 0
         ]
         for alg in ALGORITHMS
     }
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         f"CPU time           {cpu_s:8.1f} s   ({cpu_s / (args.jobs * result.wall_time_s):.0%} of "
         f"{args.jobs} CPUs over the wall time; less means other load on the machine)"
     )
-    once = [alg for alg in ALGORITHMS if computed_once(config, alg)]
+    once = [alg for alg in ALGORITHMS if computed_once(alg, victims_drawn=False)]
     print(
         f"runs computed      {computed_runs:8d}   (the others repeat the one run of a planner "
         f"that draws nothing from its seed: {', '.join(once)})"

@@ -275,12 +275,18 @@ def _mission_bound(path: str, max_steps: int | None, victims: str = "file") -> L
     return bound
 
 
-def computed_once(config: BenchConfig, algorithm: str) -> bool:
-    """Every run of ``algorithm`` is the same run: it draws nothing from its seed and the
-    victims are the files' (drawn per run, they would differ). Computed once per scenario and
-    repeated with each run's number and seed: the 20 runs of the paper suite's five
-    deterministic planners were half of its CPU time."""
-    return config.victims == "file" and seed_free(algorithm)
+def computed_once(algorithm: str, victims_drawn: bool) -> bool:
+    """Every run of ``algorithm`` on a mission is the same run: it draws nothing from its seed
+    and the victims are not drawn per run from it (``--victims random``, or a mission file's
+    ``victims: {random: N}``). Computed once per scenario and repeated with each run's number
+    and seed: the 20 runs of the paper suite's five deterministic planners were half of its
+    CPU time."""
+    return seed_free(algorithm) and not victims_drawn
+
+
+def _drawn(mission: Mission) -> bool:
+    """The mission's victims are drawn per run from the run's seed."""
+    return mission.victims_random is not None
 
 
 def _repeated(config: BenchConfig, record: RunRecord) -> list[RunRecord]:
@@ -290,7 +296,9 @@ def _repeated(config: BenchConfig, record: RunRecord) -> list[RunRecord]:
     ]
 
 
-def _chunks(config: BenchConfig, costs: list[float]) -> list[tuple[int, str, tuple[int, ...]]]:
+def _chunks(
+    config: BenchConfig, missions: list[Mission], costs: list[float]
+) -> list[tuple[int, str, tuple[int, ...]]]:
     """(mission index, algorithm, runs) pieces, about ``_CHUNKS_PER_JOB`` per worker, the
     costliest missions first so the pool does not wait on one big mission at the end; a
     :func:`computed_once` algorithm is one piece of run 0."""
@@ -299,7 +307,7 @@ def _chunks(config: BenchConfig, costs: list[float]) -> list[tuple[int, str, tup
     out = []
     for m in sorted(range(len(config.missions)), key=lambda i: -costs[i]):
         for algorithm in config.algorithms:
-            if computed_once(config, algorithm):
+            if computed_once(algorithm, _drawn(missions[m])):
                 out.append((m, algorithm, (0,)))
                 continue
             for start in range(0, config.runs, size):
@@ -326,7 +334,7 @@ def run_bench(
 
     def collect(m: int, algorithm: str, records: list[RunRecord]) -> None:
         nonlocal done
-        if computed_once(config, algorithm):
+        if computed_once(algorithm, _drawn(missions[m])):
             (record,) = records
             records = _repeated(config, record)
         results.setdefault((m, algorithm), []).extend(records)
@@ -343,7 +351,7 @@ def run_bench(
     tables = [_checked_tables(config, m) for m in missions]
     work = [
         (m, alg, (paths[m], config.max_steps, alg, runs, config.seed, tables[m], config.victims))
-        for m, alg, runs in _chunks(config, costs)
+        for m, alg, runs in _chunks(config, missions, costs)
     ]
     # the oracle's bounds go to the executor too, so they are computed while the runs are
     tasks = [(_run_chunk, args) for _, _, args in work]
@@ -376,7 +384,7 @@ def run_bench(
                 step_duration_s=mission.step_duration_s,
                 lower_bound=bounds[m],  # type: ignore[arg-type]
                 records=tuple(records),
-                victims_drawn=mission.victims_random is not None,
+                victims_drawn=_drawn(mission),
             )
         )
     return BenchResult(config, tuple(scenarios), time.perf_counter() - t0)

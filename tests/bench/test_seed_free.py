@@ -50,14 +50,16 @@ def test_the_comparison_tells_a_seeded_planner_apart():
     assert _outcome(first) != _outcome(other)
 
 
-def test_bench_repeats_the_one_run_exactly_as_computing_every_run_would():
-    path = PAPER["road-1"]
-    config = BenchConfig((path,), ("nearest-frontier", "random"), runs=3, seed=4, jobs=1)
-    assert computed_once(config, "nearest-frontier") and not computed_once(config, "random")
+def _bench_equals_runs_one_by_one(path, victims: str = "file") -> list[int | None]:
+    """nearest-frontier benched 3 times from seed 4: each record equals the run computed alone
+    with its seed; the records' steps to all victims."""
+    config = BenchConfig((path,), ("nearest-frontier",), runs=3, seed=4, jobs=1, victims=victims)
     (scenario,) = run_bench(config).scenarios
     records = scenario.by_algorithm("nearest-frontier")
     assert [(r.run, r.seed) for r in records] == [(0, 4), (1, 5), (2, 6)]
     mission = load_mission(path)
+    if victims == "random":
+        mission = mission.with_random_victims()
     for record in records:
         computed = run_mission(mission, algorithm="nearest-frontier", seed=record.seed)
         assert _outcome(computed)[:3] == (
@@ -66,6 +68,27 @@ def test_bench_repeats_the_one_run_exactly_as_computing_every_run_would():
             record.steps_to_full_map,
         )
         assert np.array_equal(record.explored_curve, computed.explored_curve)
-    assert [(r.run, r.seed) for r in scenario.by_algorithm("random")] == [(0, 4), (1, 5), (2, 6)]
-    drawn = BenchConfig((path,), ("nearest-frontier",), runs=3, victims="random")
-    assert not computed_once(drawn, "nearest-frontier")  # victims drawn per run: runs differ
+    return [r.steps_to_all_victims for r in records]
+
+
+def test_bench_repeats_the_one_run_exactly_as_computing_every_run_would():
+    assert computed_once("nearest-frontier", victims_drawn=False)
+    assert not computed_once("random", victims_drawn=False)
+    _bench_equals_runs_one_by_one(PAPER["road-1"])
+
+
+@pytest.mark.parametrize("how", ["--victims random", "victims: {random: N} in the file"])
+def test_victims_drawn_per_run_are_computed_for_every_run(how, tmp_path):
+    assert not computed_once("nearest-frontier", victims_drawn=True)
+    path = PAPER["road-1"]
+    if how == "--victims random":
+        steps = _bench_equals_runs_one_by_one(path, victims="random")
+    else:
+        text = path.read_text().replace("map: ../maps/", f"map: {path.parent.parent}/maps/")
+        text = text.replace(
+            "victims: [[53, 56], [61, 33], [36, 58], [21, 40]]", "victims: {random: 4}"
+        )
+        drawn = tmp_path / "road-1-drawn.yaml"
+        drawn.write_text(text)
+        steps = _bench_equals_runs_one_by_one(drawn)
+    assert len(set(steps)) > 1  # other victims, other searches: the runs really differ
