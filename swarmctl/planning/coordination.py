@@ -30,7 +30,7 @@ measured no better than the assignment (``docs/algorithms.md``).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +40,7 @@ from scipy.sparse.csgraph import shortest_path
 
 from swarmctl.planning.belief import FREE, BeliefMap
 from swarmctl.planning.compiled import Tree, allowed_moves, face_table, offered
-from swarmctl.planning.navigation import Goal, Navigator
+from swarmctl.planning.navigation import Goal, Navigator, Route
 from swarmctl.planning.params import require
 from swarmctl.planning.route import UNREACHABLE, plan_routes
 from swarmctl.planning.scoring import footprint_radius
@@ -217,14 +217,17 @@ class Coordinator:
         pocket = np.zeros((n, n_keys))
         front = np.sort(np.fromiter(live_front, dtype=np.int64, count=len(live_front)))
         faces = face_table(belief.shape)[front]
+        reached = self._reached(view, agents, front, faces)
         for i, a in enumerate(agents):
-            cells, dist, keys = self._reached(view, nav, a, front, faces, cols, side, bins)
+            cells, dist, _ = reached[i]
+            r, c = np.divmod(cells, cols)
+            keys = (r // side) * bins + c // side
             first = np.full(n_keys, -1, dtype=np.int64)
             first[keys[::-1]] = np.arange(keys.size)[::-1]  # the last write wins: the nearest
             hit = first >= 0
             steps[i, hit] = dist[first[hit]]
             pocket[i] = self.params.w_pocket * np.bincount(keys, minlength=n_keys)
-            found.append((cells, keys))
+            found.append((cells, keys, reached[i][2]))
         present = np.flatnonzero((steps < UNREACHABLE).any(axis=0))
         if present.size == 0:
             return self.targets
@@ -255,10 +258,15 @@ class Coordinator:
                 self.targets[a] = route.target
             else:
                 nav.drop(a)
-                cells, keys = found[i]
-                mine = cells[keys == present[k]].tolist()
-                free = [g for g in mine if g not in taken]
-                self.targets[a] = free[0] if free else mine[0]
+                cells, keys, path_to = found[i]
+                mine = np.flatnonzero(keys == present[k])
+                free = [j for j in mine.tolist() if int(cells[j]) not in taken]
+                j = free[0] if free else int(mine[0])
+                self.targets[a] = int(cells[j])
+                if path_to is not None and a not in view.collided:
+                    path = path_to(j)
+                    if path:
+                        nav.routes[a] = Route(self.targets[a], path)
             taken.add(self.targets[a])
         return self.targets
 
@@ -297,31 +305,28 @@ class Coordinator:
 
     @staticmethod
     def _reached(
-        view: PlannerView,
-        nav: Navigator,
-        agent: str,
-        front: np.ndarray,
-        faces: np.ndarray,
-        cols: int,
-        side: int,
-        bins: int,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The agent's reachable frontier cells in the order its search meets them, their path
-        distances and cluster keys: what ``nav.search(view, agent, 0)`` reports, read from
-        the same cached BFS tree without building the list of every goal (the navigator's
-        later search of the same step reuses that tree)."""
+        view: PlannerView, agents: list[str], front: np.ndarray, faces: np.ndarray
+    ) -> list[tuple[np.ndarray, np.ndarray, Callable[[int], list[int]] | None]]:
+        """Per agent: its reachable frontier cells (of ``front``, whose edge neighbours are
+        ``faces``) in the order its search meets them, their path distances, and the path to
+        the ``j``-th of them: what ``nav.search(view, agent, 0)`` reports and the route it
+        then takes, read from the same cached tree without building the list of every goal.
+        A UAV whose move was refused searches around the other UAVs and is given no path:
+        the navigator replans it itself, around them."""
         belief = view.belief
         graph = belief.graph
-        avoid: frozenset[int] = frozenset()
-        if agent in view.refused:
-            avoid = frozenset(graph.index(c) for c in view.others(agent))
-        start = graph.index(view.positions[agent])
-        tree = belief.paths.search([start], frozenset(), 0, avoid).parent
-        assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
-        rank, at = offered(tree, faces)
-        cells = front[rank]
-        r, c = np.divmod(cells, cols)
-        return cells, tree.distances(at), (r // side) * bins + c // side
+        out: list[tuple[np.ndarray, np.ndarray, Callable[[int], list[int]] | None]] = []
+        for a in agents:
+            refused = a in view.refused
+            avoid: frozenset[int] = frozenset()
+            if refused:
+                avoid = frozenset(graph.index(c) for c in view.others(a))
+            start = graph.index(view.positions[a])
+            tree = belief.paths.search([start], frozenset(), 0, avoid).parent
+            assert isinstance(tree, Tree)  # a search with no cut-off is the compiled tree
+            rank, at = offered(tree, faces)
+            out.append((front[rank], tree.distances(at), None if refused else _paths(tree, at)))
+        return out
 
     def _needed(self, view: PlannerView, nav: Navigator, live_front: set[int]) -> bool:
         """A new assignment is due when some UAV has no valid route (it saw its target, was
@@ -341,3 +346,12 @@ class Coordinator:
             if goal[0] == target:
                 return n
         return 0 if goals else None
+
+
+def _paths(tree: Tree, at: np.ndarray) -> Callable[[int], list[int]]:
+    """The path to the goal offered from position ``at[j]`` of ``tree``."""
+
+    def path_to(j: int) -> list[int]:
+        return tree.path_to(int(tree.order[at[j]]))
+
+    return path_to

@@ -104,3 +104,30 @@ def test_a_lost_uav_gives_its_cluster_back_and_a_rejoined_one_gets_a_target(room
     engine.rejoin("b", rooms.observe((7, 2), 0.0, SENSOR))
     engine.decide()
     assert engine.target_of("b") is not None and engine.target_of("b") != engine.target_of("a")
+
+
+def test_routes_handed_to_the_navigator_are_the_ones_its_own_search_takes(maze, monkeypatch):
+    """The assignment gives each UAV with a new target the route read from the tree it
+    already searched, so the navigator need not search again: that route must be the one the
+    navigator's own search would take to the same target."""
+    from swarmctl.planning.coordination import Coordinator
+
+    assign = Coordinator.assign
+    checked = []
+
+    def checking(self, view, nav):
+        before = dict(nav.routes)
+        targets = assign(self, view, nav)
+        for a, route in nav.routes.items():
+            if before.get(a) is route:
+                continue  # kept, not handed over
+            result = nav.search(view, a, 0)
+            goal = next(g for g in result.goals if g[0] == route.target)
+            assert route.path == result.path_to(goal[2])
+            checked.append(a)
+        return targets
+
+    monkeypatch.setattr(Coordinator, "assign", checking)
+    engine = drive(maze, {"a": (1, 1), "b": (1, 2), "c": (2, 1)}, "coordinated")
+    assert engine.done_reason == "explored"
+    assert len(checked) > 20
