@@ -35,7 +35,7 @@ from typing import Any
 from swarmctl.bench.figures import GridMeans, sensitivity_figure, steps_figure
 from swarmctl.bench.output import markdown_tables
 from swarmctl.bench.targets import METRICS as TARGET_METRICS
-from swarmctl.bench.targets import suite_means, targets_table
+from swarmctl.bench.targets import metric_targets, suite_means, targets_table
 
 OURS = "gwo-iql"
 COORDINATED = "coordinated"
@@ -257,11 +257,32 @@ WHY = """Why the targets are missed (what the runs show, read from the tables ab
   other planners per scenario is a strong reference besides: the stochastic ones (random,
   gwo, iql, gwo-iql) reach a good mean on some layouts, and each deterministic frontier planner
   wins the layouts whose geometry suits its rule, which gives the worst-scenario column.
-- Bounds: the relaxation lets UAVs pass through each other and know the map, and the whole-map
+- The files' victims are one placement per map, and the deterministic planners meet it in
+  one run: a planner's figure for them says as much about where the file put the victims as
+  about the planner. Drawn per run (the last two tables), the placements average out.
+"""
+
+BOUNDS_SLACK = """- Bounds: the relaxation lets UAVs pass through each other and know the map, and the whole-map
   bound cannot see the re-crossing of street grids and wide tunnels (only one-cell corridors
   are bridges), so part of every ratio is the bounds' slack; the brute-force tests show how
   close they are on small maps.
 """
+
+
+def drawn_lines(*suites: dict[str, Any] | None) -> list[str]:
+    """What the victims drawn per run say about ``coordinated``'s steps to all victims."""
+    lines = []
+    for name, suite in zip(("paper", "tunnel"), suites, strict=True):
+        if suite is None or COORDINATED not in suite["algorithms"]:
+            continue
+        t = metric_targets(suite, COORDINATED, "steps_to_all_victims")
+        side = "fewer" if t.gain >= 0 else "more"
+        lines.append(
+            f"- Victims drawn per run, {name} suite: `coordinated` takes "
+            f"{abs(100 * t.gain):.1f} % {side} steps to all victims than {t.best_other}, the "
+            "best other planner there."
+        )
+    return lines
 
 
 #: The paper's Tables 1-2 (Sci. Rep. 16:6226, 2026), rows "OUR", "GWO" and "Random search":
@@ -849,7 +870,13 @@ def render(inputs: Inputs, date: str, commit: str | None = None) -> str:
         if tunnels is not None:
             parts += ["", "Tunnel suite:", ""]
             parts += targets_table(tunnels, COORDINATED, TUNNEL_BOUNDS)
-        parts += ["", WHY]
+        for title, suite, bounds in (
+            ("Paper suite, victims drawn per run:", drawn, None),
+            ("Tunnel suite, victims drawn per run:", inputs.tunnels_drawn, TUNNEL_BOUNDS),
+        ):
+            if suite is not None and COORDINATED in suite["algorithms"]:
+                parts += ["", title, ""] + targets_table(suite, COORDINATED, bounds)
+        parts += ["", WHY.rstrip("\n"), *drawn_lines(drawn, inputs.tunnels_drawn), BOUNDS_SLACK]
     figure_docs = {"paper": doc} | ({"tunnels": tunnels} if tunnels else {})
     ranked = figure_docs | ({"paper, drawn victims": drawn} if drawn else {})
     ranked |= {"tunnels, drawn victims": inputs.tunnels_drawn} if inputs.tunnels_drawn else {}
