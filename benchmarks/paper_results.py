@@ -210,7 +210,8 @@ def tunnel_table(doc: dict[str, Any]) -> list[str]:
 
 
 def ranking(docs: dict[str, dict[str, Any]]) -> list[str]:
-    """Suite means of every planner per suite and metric, best first."""
+    """Suite means of every planner per suite and metric, best first, and the planner that
+    measures best over all of them (the default planner of a mission)."""
     lines = ["| suite | metric | planners by suite mean of steps (best first) |", "|---|---|---|"]
     for name, doc in docs.items():
         for metric in TARGET_METRICS:
@@ -218,7 +219,29 @@ def ranking(docs: dict[str, dict[str, Any]]) -> list[str]:
             order = sorted(means, key=means.get)
             text = ", ".join(f"{a} {means[a]:.0f}" for a in order)
             lines.append(f"| {name} | {metric.replace('_', ' ')} | {text} |")
+    ranks = mean_ranks(docs)
+    order = sorted(ranks, key=ranks.get)
+    lines += [
+        "",
+        f"Mean rank over these {len(docs) * len(TARGET_METRICS)} lines (1 = the smallest "
+        "suite mean): " + ", ".join(f"{a} {ranks[a]:.2f}" for a in order) + ". The planner "
+        f"that measures best is the first, {order[0]}: a mission without `planner.algorithm` "
+        "flies it.",
+    ]
     return lines
+
+
+def mean_ranks(docs: dict[str, dict[str, Any]]) -> dict[str, float]:
+    """Per planner: its place (1 = smallest suite mean) averaged over every suite and metric
+    of ``docs``, the files' and the drawn victims alike, so that no one placement of victims
+    decides which planner is the default."""
+    places: dict[str, list[int]] = {}
+    for doc in docs.values():
+        for metric in TARGET_METRICS:
+            means = suite_means(doc, metric)
+            for place, a in enumerate(sorted(means, key=means.get), start=1):
+                places.setdefault(a, []).append(place)
+    return {a: sum(p) / len(p) for a, p in places.items()}
 
 
 def bound_tightness(doc: dict[str, Any]) -> list[str]:

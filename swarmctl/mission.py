@@ -42,7 +42,9 @@ class FleetEntry:
 class PlannerSpec:
     """Which planner to run; ``params`` are checked by the planner registry, not here."""
 
-    algorithm: str = "gwo-iql"
+    algorithm: str = "gwo"
+    """The planner that measures best on the paper and tunnel suites (docs/results.md, "Which
+    planner measures best"; a test keeps the two the same)."""
     seed: int = 0
     params: Mapping[str, Any] = field(default_factory=dict)
     qtable_in: Path | None = None

@@ -35,6 +35,18 @@ def test_results_document_is_the_generator_output_for_the_committed_runs():
 
 
 @pytest.mark.skipif(not (RESULTS / "paper.json").is_file(), reason="no committed results")
+def test_a_mission_without_an_algorithm_flies_the_planner_that_measures_best():
+    from swarmctl.mission import PlannerSpec
+
+    script = _script()
+    inputs = script.load_inputs(RESULTS)
+    docs = {"paper": inputs.paper, "tunnels": inputs.tunnels}
+    docs |= {"paper, drawn": inputs.paper_drawn, "tunnels, drawn": inputs.tunnels_drawn}
+    ranks = script.mean_ranks(docs)
+    assert len(ranks) == 9 and PlannerSpec().algorithm == min(ranks, key=ranks.get)
+
+
+@pytest.mark.skipif(not (RESULTS / "paper.json").is_file(), reason="no committed results")
 def test_committed_sweeps_hold_no_paths_of_the_machine_they_ran_on():
     for path in RESULTS.glob("sweep-*.json"):
         doc = json.loads(path.read_text())

@@ -70,7 +70,7 @@ def test_defaults_fill_everything_optional(base_dir):
     m = load(text, base_dir)
     assert m.name == "m" and m.cell_size_m == 2.0 and m.description == ""
     assert m.flight.speed_mps == 2.0 and m.battery.capacity_s == 1800.0
-    assert m.planner.algorithm == "gwo-iql" and m.planner.seed == 0
+    assert m.planner.algorithm == "gwo" and m.planner.seed == 0
     assert m.limits.max_steps == 5000 and m.limits.max_time_s is None
 
 
