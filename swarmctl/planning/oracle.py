@@ -11,7 +11,7 @@ corner cutting), as the UAVs move.
   UAVs and over visiting orders of the longest UAV path. Exact (dynamic programming over victim
   subsets) for up to ``EXACT_VICTIMS`` victims; beyond, the proven bound
   ``max_v min_a d(start_a, S(v))``. None when a victim can never be seen.
-* **Whole map**: the largest of four bounds, each proven below.
+* **Whole map**: the largest of five bounds, each proven below or in its module.
 
   1. *farthest*: ``max_x min_a d(start_a, S(x))`` over reachable cells ``x``.
   2. *reveal*: ``ceil((R - N0) / (n K))``: ``R`` reachable cells, ``N0`` seen from the starts,
@@ -26,6 +26,9 @@ corner cutting), as the UAVs move.
      at least ``MST / n``. Any choice of cells gives a valid bound; the cells are picked greedily
      (the farthest first, so dead ends are in) at least ``spacing`` steps apart for a few
      spacings, and the largest bound is kept.
+  4. *bridges* (:mod:`swarmctl.planning.bridge_bound`): the corridors crossed there and back.
+  5. *flow* (:mod:`swarmctl.planning.flow_bound`): the least moves of ``n`` walks from the
+     starts whose moves newly show every cell (a linear relaxation), divided by ``n``.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ import numpy as np
 from scipy.sparse.csgraph import minimum_spanning_tree
 
 from swarmctl.planning.bridge_bound import bridge_bound
+from swarmctl.planning.flow_bound import flow_bound
 from swarmctl.planning.paths import UNREACHABLE, distance_field
 from swarmctl.planning.victim_bound import EXACT_VICTIMS, victim_relaxation
 from swarmctl.wire.grid import ACTIONS, Cell, move_allowed
@@ -121,7 +125,8 @@ def full_map_bound(seen: SeenFrom, n_agents: int) -> int:
         return 0
     farthest = int(seen.first[reach_flat].max())
     bridges = bridge_bound(seen.blocked, seen.reach, seen.starts, seen.seen_from)
-    return max(farthest, reveal_bound(seen, n_agents), tree_bound(seen, n_agents), bridges)
+    others = (reveal_bound(seen, n_agents), tree_bound(seen, n_agents), bridges)
+    return max(farthest, *others, flow_bound(seen, n_agents))
 
 
 def reveal_bound(seen: SeenFrom, n_agents: int) -> int:

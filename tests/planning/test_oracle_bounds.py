@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from swarmctl.planning.bridge_bound import bridge_bound
+from swarmctl.planning.flow_bound import flow_bound
 from swarmctl.planning.oracle import (
     SeenFrom,
     full_map_bound,
@@ -101,6 +102,7 @@ def test_every_whole_map_bound_is_at_most_the_brute_force_optimum(rows, starts):
         reveal_bound(seen, len(starts)),
         tree_bound(seen, len(starts)),
         bridge_bound(blocked, seen.reach, seen.starts, seen.seen_from),
+        flow_bound(seen, len(starts)),
     )
     assert all(0 <= p <= exact for p in parts) and max(parts) > 0, (parts, exact)
     bound = full_map_bound(seen, len(starts))
@@ -118,6 +120,37 @@ def test_tree_bound_counts_the_way_back_out_of_dead_ends():
     assert tree_bound(seen, 1) == 18
     assert bridge_bound(blocked, seen.reach, seen.starts, seen.seen_from) == 27
     assert full_map_bound(seen, 1) == 27 == _brute(blocked, [(1, 11)], lambda s: len(s) == 21)
+
+
+LADDER = ["#########", "#.......#", "#.#.#.#.#", "#.......#", "#########"]
+RING = [
+    "##########",
+    "#........#",
+    "#.######.#",
+    "#.#....#.#",
+    "#.#.##.#.#",
+    "#...##...#",
+    "##########",
+]
+
+
+@pytest.mark.parametrize(("rows", "exact"), [(LADDER, 13), (RING, 23)])
+def test_flow_bound_prices_the_whole_map_where_the_others_see_one_part(rows, exact):
+    # the ladder's two rails and rungs, the ring and the room inside it: every other bound
+    # sees the farthest cell or one corridor; the covering flow walks all of them
+    blocked, _ = parse(rows)
+    free = {tuple(int(x) for x in c) for c in np.argwhere(~blocked)}
+    assert _brute(blocked, [(1, 1)], lambda s: free <= s) == exact
+    seen = SeenFrom(blocked, [(1, 1)], SENSOR)
+    others = (
+        int(seen.first[np.flatnonzero(seen.reach.reshape(-1))].max()),
+        reveal_bound(seen, 1),
+        tree_bound(seen, 1),
+        bridge_bound(blocked, seen.reach, seen.starts, seen.seen_from),
+    )
+    flow = flow_bound(seen, 1)
+    assert max(others) <= exact * 0.6 < exact - 1 <= flow <= exact
+    assert full_map_bound(seen, 1) == flow
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
