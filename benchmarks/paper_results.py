@@ -285,10 +285,10 @@ WHY = """Why the targets are missed (what the runs show, read from the tables ab
   about the planner. Drawn per run (the last two tables), the placements average out.
 """
 
-BOUNDS_SLACK = """- Bounds: the relaxation lets UAVs pass through each other and know the map, and the whole-map
-  bound cannot see the re-crossing of street grids and wide tunnels (only one-cell corridors
-  are bridges), so part of every ratio is the bounds' slack; the brute-force tests show how
-  close they are on small maps.
+BOUNDS_SLACK = """- Bounds: the relaxations let UAVs pass through each other and know the map, and the
+  whole-map bound's best part, the covering flow, is a linear relaxation: fractional walks,
+  split evenly over the fleet whatever its starts; so part of every ratio is the bounds'
+  slack, and the brute-force tests show how close they are on small maps.
 """
 
 
@@ -800,6 +800,7 @@ def _header(inputs: Inputs, date: str, commit: str | None) -> list[str]:
     command += [
         f"{d['command']} --json benchmarks/results/{name}" for name, d in docs if d is not None
     ]
+    command += ["mkdir -p OUT"] if inputs.sweeps else []  # sweep --out wants its folder's parent
     command += [
         f"swarmctl sweep benchmarks/sweeps/{name}.yaml --out OUT/{name} --jobs 2"
         for name in inputs.sweeps
