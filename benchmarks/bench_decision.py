@@ -2,6 +2,7 @@
 mid-exploration, for every algorithm.
 
     python benchmarks/bench_decision.py [--kind maze|roadmap] [--warmup 150] [--decisions 400]
+        [--algorithms random,gwo,...]
 
 Each algorithm explores the same generated map with the same starts: ``--warmup`` joint steps
 untimed, then ``--decisions`` timed ``decide()`` calls (each followed by an untimed
@@ -82,6 +83,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=int, default=150, help="untimed joint steps first")
     parser.add_argument("--decisions", type=int, default=400, help="timed decide() calls")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--algorithms", default=",".join(ALGORITHMS), help="comma-separated (default: all)"
+    )
     args = parser.parse_args(argv)
 
     world, starts = _world(args.kind, args.seed)
@@ -94,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{'CPU median':>10s} {'CPU p99':>8s}  target (wall p99)"
     )
     status = 0
-    for algorithm in ALGORITHMS:
+    for algorithm in args.algorithms.split(","):
         try:
             ms, cpu = _measure(algorithm, world, starts, args.warmup, args.decisions)
         except Exception as exc:  # report a planner failure and go on with the others

@@ -155,6 +155,13 @@ class BeliefMap:
             self._framed = (key, framed)
         return self._framed[1]
 
+    @property
+    def frontier_key(self) -> tuple[int, int]:
+        """Changes whenever the frontier less the blacklist or the known-free cells may have
+        (every change of the map bumps ``version``, and the blacklist only grows): the
+        ``goals_key`` of the planners' frontier searches."""
+        return (self.version, len(self.blacklist))
+
     def is_free(self, cell: Cell) -> bool:
         return self.cells[self.graph.index(cell)] == FREE
 

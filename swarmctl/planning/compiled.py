@@ -133,7 +133,7 @@ class CompiledGrid:
         slots = self._slots[: 8 * self.size].reshape(self.size, 8)
         slots[u] = np.where(ok, lay.target[u], u[:, None])
 
-    def tree(self, sources: Sequence[int], avoid: Iterable[int] = ()) -> Tree:
+    def tree(self, sources: Sequence[int] | np.ndarray, avoid: Iterable[int] = ()) -> Tree:
         """BFS from ``sources`` (in order) that never enters a cell of ``avoid``."""
         n = self.size
         if len(sources) > self._slots.size - 8 * n:

@@ -63,7 +63,13 @@ class Navigator:
             avoid = frozenset(graph.index(c) for c in view.others(agent))
         start = graph.index(view.positions[agent])
         return belief.paths.search(
-            [start], belief.frontier.cells, k, avoid, belief.blacklist, slack=slack
+            [start],
+            belief.frontier.cells,
+            k,
+            avoid,
+            belief.blacklist,
+            slack=slack,
+            goals_key=belief.frontier_key,
         )
 
     def _follow(self, agent: str, view: PlannerView) -> int | None:

@@ -12,7 +12,7 @@ stays small and switches to the compiled tree otherwise, caching trees until the
 
 from __future__ import annotations
 
-from collections.abc import Container, Mapping, Sequence, Set
+from collections.abc import Container, Hashable, Mapping, Sequence, Set
 from functools import lru_cache
 
 import numpy as np
@@ -21,6 +21,8 @@ from swarmctl.planning.compiled import CompiledGrid, Tree, nearest_goals
 from swarmctl.wire.grid import ACTIONS, Cell
 
 UNREACHABLE = -1
+#: steps of a goal field where no goal is reachable (more than any path of a map)
+_FAR = 1 << 30
 
 
 def distance_field(passable: np.ndarray, sources: list[Cell] | tuple[Cell, ...]) -> np.ndarray:
@@ -123,6 +125,19 @@ class SearchResult:
 Adjacency = list["tuple[int, ...] | None"]
 
 
+def allowed_from(
+    moves: tuple[tuple[int, int, int], ...], passable: bytearray | bytes, free_value: int
+) -> tuple[int, ...]:
+    """The cells of ``moves`` (one cell's ``GridGraph.moves``) a move may enter: free, and for
+    a diagonal both side cells free (no corner cut)."""
+    return tuple(
+        v
+        for v, a, b in moves
+        if passable[v] == free_value
+        and (a < 0 or (passable[a] == free_value and passable[b] == free_value))
+    )
+
+
 def search(
     graph: GridGraph,
     passable: bytearray | bytes,
@@ -187,12 +202,7 @@ def search(
                             max_dist = bound if max_dist < 0 else min(max_dist, bound)
             near = adjacency[u]
             if near is None:
-                near = adjacency[u] = tuple(
-                    v
-                    for v, a, b in moves[u]
-                    if passable[v] == free_value
-                    and (a < 0 or (passable[a] == free_value and passable[b] == free_value))
-                )
+                near = adjacency[u] = allowed_from(moves[u], passable, free_value)
             for v in near:
                 if v not in parent and v not in avoid:
                     parent[v] = u
@@ -204,6 +214,43 @@ def search(
     return result
 
 
+def descend(
+    graph: GridGraph,
+    passable: bytearray | bytes,
+    free_value: int,
+    adjacency: Adjacency,
+    ahead: Sequence[int],
+    start: int,
+    first: int,
+    goals: Set[int],
+    excluded: Container[int],
+) -> SearchResult:
+    """The first goal :func:`search` from ``start`` alone finds, in ``first`` steps, and its
+    path, walked down ``ahead`` (the steps from each cell to the nearest cell offering a goal).
+
+    A BFS orders a layer by the order of the cells' parents, then by action: the first cell of
+    a layer is the one whose shortest path has the smallest action sequence. So the first goal
+    offered is offered from the end of the smallest sequence leading to a cell offering one in
+    ``first`` steps, and that sequence takes at each cell the first allowed move down ``ahead``:
+    ``first`` steps of eight moves instead of a search of everything nearer. ``adjacency`` is
+    :func:`search`'s cache of allowed moves."""
+    parent = {start: -1}
+    moves = graph.moves
+    u, need = start, first
+    while need > 0:
+        need -= 1
+        near = adjacency[u]
+        if near is None:
+            near = adjacency[u] = allowed_from(moves[u], passable, free_value)
+        for v in near:
+            if ahead[v] == need:
+                break
+        parent[v] = u
+        u = v
+    g = next(g for g in graph.faces[u] if g in goals and g not in excluded)
+    return SearchResult([(g, first, u)], parent, -1)
+
+
 class PathFinder:
     """Nearest-goal searches on a byte map that changes over time (the belief).
 
@@ -213,6 +260,15 @@ class PathFinder:
     the compiled BFS of the whole reachable map answers, and its tree is kept for later
     searches from the same sources until :meth:`changed` is called (the other planners' and
     UAVs' searches of one joint step reuse it), at most ``max_trees`` of them (oldest dropped).
+
+    A search for the nearest goal alone from one source that names its goals by a
+    ``goals_key`` (nearest-frontier's and iql's frontier searches) instead takes, past the
+    budget, the goals' distance field: one compiled BFS from every cell offering a goal,
+    shared by every such search until the key or the map changes, down which
+    :func:`descend` walks in as many steps as the goal is far. When several UAVs retarget to
+    far frontiers in one joint step they share that one BFS instead of a tree each. (A search
+    for several goals would have to walk every cell within its slack of a shortest path to
+    them: in the open, 8-connected, often more than a tree costs; those read trees.)
     """
 
     max_trees = 16
@@ -228,10 +284,13 @@ class PathFinder:
         self._stale: list[int] | None = None  # cells changed since written (None: rewrite all)
         self._trees: dict[tuple[tuple[int, ...], frozenset[int]], Tree] = {}
         self._adjacency: Adjacency = [None] * graph.size
+        self._field: tuple[Hashable, memoryview] | None = None  # (goals_key, steps to a goal)
 
     def changed(self, cells: Sequence[int]) -> None:
-        """The bytes of ``cells`` changed: cached trees and those cells' moves are stale."""
+        """The bytes of ``cells`` changed: cached trees, fields and those cells' moves are
+        stale."""
         self._trees.clear()
+        self._field = None
         adjacency = self._adjacency
         moves = self.graph.moves
         for x in cells:  # the moves into x, or past x as a side cell, start at x or next to it
@@ -254,14 +313,23 @@ class PathFinder:
         excluded: Set[int] = frozenset(),
         max_dist: int = -1,
         slack: int = -1,
+        goals_key: Hashable = None,
     ) -> SearchResult:
-        """:func:`search` with these arguments on the current map (see the class docstring)."""
+        """:func:`search` with these arguments on the current map (see the class docstring).
+
+        ``goals_key``, when given, must change whenever ``goals - excluded`` or the map may
+        have (the belief's :attr:`~swarmctl.planning.belief.BeliefMap.frontier_key`)."""
         key = (tuple(sources), frozenset(avoid))
         tree = self._trees.get(key)
         walks_all = max_goals <= 0 and max_dist < 0 and slack < 0  # no cut-off: the whole map
         if tree is None and walks_all:
             tree = self._tree(key)
         if tree is None:
+            fielded = (
+                goals_key is not None and len(sources) == 1 and not avoid and max_goals == 1
+            )
+            if fielded and self._field is not None and self._field[0] == goals_key:
+                return self._down_field(sources[0], goals, excluded, max_dist)
             args = (goals, max_goals, avoid, excluded, max_dist, slack)
             result = search(
                 self.graph,
@@ -274,12 +342,55 @@ class PathFinder:
             )
             if result is not None:
                 return result
+            if fielded:
+                self._field = (goals_key, self._goal_field(goals, excluded))
+                return self._down_field(sources[0], goals, excluded, max_dist)
             tree = self._tree(key)
         wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
         found = nearest_goals(tree, self._grid.faces, wanted, max_goals, max_dist, slack)
         return SearchResult(found, tree, -1)
 
-    def _tree(self, key: tuple[tuple[int, ...], frozenset[int]]) -> Tree:
+    def _down_field(
+        self, start: int, goals: Set[int], excluded: Set[int], max_dist: int
+    ) -> SearchResult:
+        """The nearest goal from ``start`` and its path, walked down the current goal field
+        (``max_dist`` as :func:`search`'s; a slack does not matter for one goal)."""
+        ahead = self._field[1]
+        adjacency, cells, free_value = self._adjacency, self.cells, self.free_value
+        near = adjacency[start]
+        if near is None:
+            near = adjacency[start] = allowed_from(self.graph.moves[start], cells, free_value)
+        if any(g in goals and g not in excluded for g in self.graph.faces[start]):
+            first = 0  # the start offers a goal itself
+        else:
+            first = 1 + min((ahead[v] for v in near), default=_FAR)
+        if first >= _FAR or 0 <= max_dist < first:
+            return SearchResult([], {start: -1}, -1)
+        return descend(
+            self.graph, cells, free_value, adjacency, ahead, start, first, goals, excluded
+        )
+
+    def _goal_field(self, goals: Set[int], excluded: Set[int]) -> memoryview:
+        """Per cell, the steps from it to the nearest free cell bordering a goal (``_FAR``
+        where none is reachable): one compiled BFS from all those cells (moves can be undone
+        between free cells, so steps to them are steps from them)."""
+        grid = self._written_grid()
+        n = self.graph.size
+        rows, cols = self.graph.shape
+        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
+        r, c = np.divmod(wanted, cols)  # the goals' edge neighbours, without a table to read
+        faces = np.concatenate(
+            [wanted[r > 0] - cols, wanted[c < cols - 1] + 1, wanted[r < rows - 1] + cols]
+            + [wanted[c > 0] - 1]
+        )
+        free = np.frombuffer(self.cells, dtype=np.uint8)[faces] == self.free_value
+        tree = grid.tree(faces[free])  # a cell bordering two goals is a source twice: harmless
+        field = np.full(n, _FAR, dtype=np.int32)
+        field[tree.order] = tree.distances(np.arange(tree.order.size))
+        return memoryview(field)
+
+    def _written_grid(self) -> CompiledGrid:
+        """The compiled grid, its slots rewritten for the map's current bytes."""
         if self._grid is None:
             self._grid = CompiledGrid(self.graph.shape)
         grid = self._grid
@@ -290,7 +401,10 @@ class PathFinder:
             else:
                 grid.update(passable, np.array(self._stale, dtype=np.int64))
             self._stale = []
-        tree = grid.tree(key[0], key[1])
+        return grid
+
+    def _tree(self, key: tuple[tuple[int, ...], frozenset[int]]) -> Tree:
+        tree = self._written_grid().tree(key[0], key[1])
         if len(self._trees) >= self.max_trees:  # the map may stay unchanged for long: bound it
             del self._trees[next(iter(self._trees))]
         self._trees[key] = tree
