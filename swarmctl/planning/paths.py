@@ -272,6 +272,9 @@ class PathFinder:
     """
 
     max_trees = 16
+    #: a goal this many steps away is searched in compiled code at once, once a Python search
+    #: of the same goals ran out of budget (see _surely_far)
+    FAR_STEPS = 16
 
     def __init__(
         self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 128
@@ -285,6 +288,8 @@ class PathFinder:
         self._trees: dict[tuple[tuple[int, ...], frozenset[int]], Tree] = {}
         self._adjacency: Adjacency = [None] * graph.size
         self._field: tuple[Hashable, memoryview] | None = None  # (goals_key, steps to a goal)
+        self._exhausted: Hashable = None  # goals_key of the last search out of budget
+        self._goal_cells: tuple[Hashable, np.ndarray] = (None, np.zeros(0, dtype=np.int64))
 
     def changed(self, cells: Sequence[int]) -> None:
         """The bytes of ``cells`` changed: cached trees, fields and those cells' moves are
@@ -330,25 +335,59 @@ class PathFinder:
             )
             if fielded and self._field is not None and self._field[0] == goals_key:
                 return self._down_field(sources[0], goals, excluded, max_dist)
-            args = (goals, max_goals, avoid, excluded, max_dist, slack)
-            result = search(
-                self.graph,
-                self.cells,
-                self.free_value,
-                sources,
-                *args,
-                budget=self.budget,
-                adjacency=self._adjacency,
-            )
-            if result is not None:
-                return result
+            if not self._surely_far(goals_key, sources, goals, excluded):
+                args = (goals, max_goals, avoid, excluded, max_dist, slack)
+                result = search(
+                    self.graph,
+                    self.cells,
+                    self.free_value,
+                    sources,
+                    *args,
+                    budget=self.budget,
+                    adjacency=self._adjacency,
+                )
+                if result is not None:
+                    return result
+                if goals_key is not None:
+                    self._exhausted = goals_key
             if fielded:
-                self._field = (goals_key, self._goal_field(goals, excluded))
+                self._field = (goals_key, self._goal_field(goals_key, goals, excluded))
                 return self._down_field(sources[0], goals, excluded, max_dist)
             tree = self._tree(key)
-        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
+        wanted = self._wanted(goals_key, goals, excluded)
         found = nearest_goals(tree, self._grid.faces, wanted, max_goals, max_dist, slack)
         return SearchResult(found, tree, -1)
+
+    def _wanted(self, goals_key: Hashable, goals: Set[int], excluded: Set[int]) -> np.ndarray:
+        """``goals - excluded`` as an array, kept per ``goals_key`` (the UAVs of a joint step
+        search the same frontier)."""
+        if goals_key is not None and self._goal_cells[0] == goals_key:
+            return self._goal_cells[1]
+        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
+        if goals_key is not None:
+            self._goal_cells = (goals_key, wanted)
+        return wanted
+
+    def _surely_far(
+        self, goals_key: Hashable, sources: Sequence[int], goals: Set[int], excluded: Set[int]
+    ) -> bool:
+        """The Python search would most likely run out of budget: another search of these
+        goals already did, and every goal is at least ``FAR_STEPS`` steps away by the Chebyshev
+        distance (less one: a goal is offered from a cell next to it). The answer is the same
+        either way, only its cost differs. Counted over the
+        searches for several goals of random, cme, minpos and uce on both bench_decision maps
+        (1400 joint steps), of the Python searches that far 271 of 373 ran out on the maze,
+        318 of 331 on the roadmap; in a joint step where several UAVs retarget far, each
+        spares a vain search that way."""
+        if goals_key is None or goals_key != self._exhausted or len(sources) != 1:
+            return False
+        wanted = self._wanted(goals_key, goals, excluded)
+        cols = self.graph.shape[1]
+        r, c = divmod(sources[0], cols)
+        gr, gc = np.divmod(wanted, cols)
+        return bool(
+            wanted.size and np.maximum(np.abs(gr - r), np.abs(gc - c)).min() > self.FAR_STEPS
+        )
 
     def _down_field(
         self, start: int, goals: Set[int], excluded: Set[int], max_dist: int
@@ -370,14 +409,16 @@ class PathFinder:
             self.graph, cells, free_value, adjacency, ahead, start, first, goals, excluded
         )
 
-    def _goal_field(self, goals: Set[int], excluded: Set[int]) -> memoryview:
+    def _goal_field(
+        self, goals_key: Hashable, goals: Set[int], excluded: Set[int]
+    ) -> memoryview:
         """Per cell, the steps from it to the nearest free cell bordering a goal (``_FAR``
         where none is reachable): one compiled BFS from all those cells (moves can be undone
         between free cells, so steps to them are steps from them)."""
         grid = self._written_grid()
         n = self.graph.size
         rows, cols = self.graph.shape
-        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
+        wanted = self._wanted(goals_key, goals, excluded)
         r, c = np.divmod(wanted, cols)  # the goals' edge neighbours, without a table to read
         faces = np.concatenate(
             [wanted[r > 0] - cols, wanted[c < cols - 1] + 1, wanted[r < rows - 1] + cols]
