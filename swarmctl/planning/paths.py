@@ -151,6 +151,8 @@ def search(
     slack: int = -1,
     budget: int = -1,
     adjacency: Adjacency | None = None,
+    ahead: Sequence[int] | None = None,
+    within: int = -1,
 ) -> SearchResult | None:
     """Breadth-first search over cells whose ``passable`` byte equals ``free_value``.
 
@@ -163,6 +165,12 @@ def search(
     goal found. With ``budget >= 0`` the search gives up (None) before expanding more cells.
     ``adjacency`` caches the allowed moves of expanded cells across calls (the caller resets
     the entries of cells whose moves a map change may have altered); it is filled as needed.
+    With ``ahead`` (per cell, the steps from it to the nearest cell offering a goal: see
+    :meth:`PathFinder.search`) a cell at distance ``d`` is entered only if ``d + ahead[cell]
+    <= within``: the cells on no shortest path to a goal within ``within`` are skipped. They
+    are never the parent of a cell kept (a parent on a shortest path to a kept cell is on a
+    shortest path to its goal too), so the goals within ``within``, their order and their
+    paths are unchanged.
 
     The loop is the planners' hottest: a layer is cut to what the budget allows up front,
     and a cell's edge neighbours are tested against ``goals`` in one ``isdisjoint`` call
@@ -209,6 +217,9 @@ def search(
                     nxt.append(v)
         if out_of_budget:
             return None
+        if ahead is not None:
+            limit = within - du - 1
+            nxt = [v for v in nxt if ahead[v] <= limit]
         layer = nxt
         du += 1
     return result
@@ -266,15 +277,24 @@ class PathFinder:
     budget, the goals' distance field: one compiled BFS from every cell offering a goal,
     shared by every such search until the key or the map changes, down which
     :func:`descend` walks in as many steps as the goal is far. When several UAVs retarget to
-    far frontiers in one joint step they share that one BFS instead of a tree each. (A search
-    for several goals would have to walk every cell within its slack of a shortest path to
-    them: in the open, 8-connected, often more than a tree costs; those read trees.)
+    far frontiers in one joint step they share that one BFS instead of a tree each.
+
+    A search for several goals within a small slack (random's 2, up to ``field_slack``)
+    takes the field too when its goals were near by Chebyshev distance but walls made it run
+    out of budget: it then walks only the cells within the slack of a shortest path to them,
+    few in corridors. In the open, shortest paths on the 8-connected grid are many and that
+    walk can cost more than a tree: there (far goals), with a larger slack, and for the rest
+    of a key under which such a walk ran out of ``cone_budget``, trees answer.
     """
 
     max_trees = 16
     #: a goal this many steps away is searched in compiled code at once, once a Python search
-    #: of the same goals ran out of budget (see _surely_far)
+    #: of the same goals ran out of budget (see _chebyshev)
     FAR_STEPS = 16
+    #: the largest slack of a search for several goals that may walk down the goal field
+    field_slack = 2
+    #: cells such a walk may expand before a tree answers instead
+    cone_budget = 256
 
     def __init__(
         self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 128
@@ -289,6 +309,7 @@ class PathFinder:
         self._adjacency: Adjacency = [None] * graph.size
         self._field: tuple[Hashable, memoryview] | None = None  # (goals_key, steps to a goal)
         self._exhausted: Hashable = None  # goals_key of the last search out of budget
+        self._wide: Hashable = None  # goals_key under which a walk ran out of cone_budget
         self._goal_cells: tuple[Hashable, np.ndarray] = (None, np.zeros(0, dtype=np.int64))
 
     def changed(self, cells: Sequence[int]) -> None:
@@ -330,33 +351,60 @@ class PathFinder:
         if tree is None and walks_all:
             tree = self._tree(key)
         if tree is None:
-            fielded = (
-                goals_key is not None and len(sources) == 1 and not avoid and max_goals == 1
+            result = self._without_tree(
+                goals_key, sources, goals, max_goals, avoid, excluded, max_dist, slack
             )
-            if fielded and self._field is not None and self._field[0] == goals_key:
-                return self._down_field(sources[0], goals, excluded, max_dist)
-            if not self._surely_far(goals_key, sources, goals, excluded):
-                args = (goals, max_goals, avoid, excluded, max_dist, slack)
-                result = search(
-                    self.graph,
-                    self.cells,
-                    self.free_value,
-                    sources,
-                    *args,
-                    budget=self.budget,
-                    adjacency=self._adjacency,
-                )
-                if result is not None:
-                    return result
-                if goals_key is not None:
-                    self._exhausted = goals_key
-            if fielded:
-                self._field = (goals_key, self._goal_field(goals_key, goals, excluded))
-                return self._down_field(sources[0], goals, excluded, max_dist)
+            if result is not None:
+                return result
             tree = self._tree(key)
         wanted = self._wanted(goals_key, goals, excluded)
         found = nearest_goals(tree, self._grid.faces, wanted, max_goals, max_dist, slack)
         return SearchResult(found, tree, -1)
+
+    def _without_tree(
+        self,
+        goals_key: Hashable,
+        sources: Sequence[int],
+        goals: Set[int],
+        max_goals: int,
+        avoid: Set[int],
+        excluded: Set[int],
+        max_dist: int,
+        slack: int,
+    ) -> SearchResult | None:
+        """The answer of the Python search, or of one down the goal field, or None (a tree
+        answers): which of them runs is the class docstring's."""
+        args = (goals, max_goals, avoid, excluded, max_dist, slack)
+        single = goals_key is not None and len(sources) == 1 and not avoid
+        nearest = single and max_goals == 1
+        several = single and not nearest and 0 <= slack <= self.field_slack
+        if (nearest or several and self._wide != goals_key) and self._field_of(goals_key):
+            return self._down_field(sources[0], *args)
+        if self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS:
+            result = search(
+                self.graph,
+                self.cells,
+                self.free_value,
+                sources,
+                *args,
+                budget=self.budget,
+                adjacency=self._adjacency,
+            )
+            if result is not None:
+                return result
+            if goals_key is not None:
+                self._exhausted = goals_key
+        if nearest or (
+            several
+            and self._wide != goals_key
+            and self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS
+        ):
+            self._field = (goals_key, self._goal_field(goals_key, goals, excluded))
+            return self._down_field(sources[0], *args)
+        return None
+
+    def _field_of(self, goals_key: Hashable) -> bool:
+        return self._field is not None and self._field[0] == goals_key
 
     def _wanted(self, goals_key: Hashable, goals: Set[int], excluded: Set[int]) -> np.ndarray:
         """``goals - excluded`` as an array, kept per ``goals_key`` (the UAVs of a joint step
@@ -368,32 +416,41 @@ class PathFinder:
             self._goal_cells = (goals_key, wanted)
         return wanted
 
-    def _surely_far(
+    def _chebyshev(
         self, goals_key: Hashable, sources: Sequence[int], goals: Set[int], excluded: Set[int]
-    ) -> bool:
-        """The Python search would most likely run out of budget: another search of these
-        goals already did, and every goal is at least ``FAR_STEPS`` steps away by the Chebyshev
-        distance (less one: a goal is offered from a cell next to it). The answer is the same
-        either way, only its cost differs. Counted over the
+    ) -> int:
+        """A lower bound on the steps from the one source to every goal, the Chebyshev distance
+        less one (a goal is offered from a cell next to it), once a Python search of these
+        goals ran out of budget (0 otherwise: not worth computing). From ``FAR_STEPS`` on the
+        Python search is skipped, as it would most likely run out too: counted over the
         searches for several goals of random, cme, minpos and uce on both bench_decision maps
         (1400 joint steps), of the Python searches that far 271 of 373 ran out on the maze,
-        318 of 331 on the roadmap; in a joint step where several UAVs retarget far, each
-        spares a vain search that way."""
+        318 of 331 on the roadmap. Below it, a search that ran out met walls, not distance.
+        The answers are the same either way, only their cost differs."""
         if goals_key is None or goals_key != self._exhausted or len(sources) != 1:
-            return False
+            return 0
         wanted = self._wanted(goals_key, goals, excluded)
+        if not wanted.size:
+            return 0
         cols = self.graph.shape[1]
         r, c = divmod(sources[0], cols)
         gr, gc = np.divmod(wanted, cols)
-        return bool(
-            wanted.size and np.maximum(np.abs(gr - r), np.abs(gc - c)).min() > self.FAR_STEPS
-        )
+        return int(np.maximum(np.abs(gr - r), np.abs(gc - c)).min()) - 1
 
     def _down_field(
-        self, start: int, goals: Set[int], excluded: Set[int], max_dist: int
-    ) -> SearchResult:
-        """The nearest goal from ``start`` and its path, walked down the current goal field
-        (``max_dist`` as :func:`search`'s; a slack does not matter for one goal)."""
+        self,
+        start: int,
+        goals: Set[int],
+        max_goals: int,
+        avoid: Set[int],
+        excluded: Set[int],
+        max_dist: int,
+        slack: int,
+    ) -> SearchResult | None:
+        """The search from ``start`` down the current goal field: the nearest goal walked
+        down it, or several found by a search kept to the shortest paths within the slack,
+        which gives up (None) past ``cone_budget`` cells (a tree answers then, and the later
+        searches of the key as without a field)."""
         ahead = self._field[1]
         adjacency, cells, free_value = self._adjacency, self.cells, self.free_value
         near = adjacency[start]
@@ -403,11 +460,34 @@ class PathFinder:
             first = 0  # the start offers a goal itself
         else:
             first = 1 + min((ahead[v] for v in near), default=_FAR)
-        if first >= _FAR or 0 <= max_dist < first:
+        bound = first if max_goals == 1 else first + slack
+        if max_dist >= 0:
+            bound = min(bound, max_dist)
+        if first >= _FAR or bound < first:
             return SearchResult([], {start: -1}, -1)
-        return descend(
-            self.graph, cells, free_value, adjacency, ahead, start, first, goals, excluded
+        if max_goals == 1:
+            return descend(
+                self.graph, cells, free_value, adjacency, ahead, start, first, goals, excluded
+            )
+        found = search(
+            self.graph,
+            cells,
+            free_value,
+            [start],
+            goals,
+            max_goals,
+            avoid,
+            excluded,
+            max_dist,
+            slack,
+            budget=self.cone_budget,
+            adjacency=adjacency,
+            ahead=ahead,
+            within=bound,
         )
+        if found is None:
+            self._wide = self._field[0]
+        return found
 
     def _goal_field(
         self, goals_key: Hashable, goals: Set[int], excluded: Set[int]

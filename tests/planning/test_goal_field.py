@@ -1,7 +1,7 @@
-"""The goal field of paths.PathFinder (a search for the nearest frontier past its budget walks
-down the steps to the nearest goal instead of building a tree) answers exactly what the
-plain-Python reference paths.search answers: goal, distance, approach cell and path, ties
-included; the searches for several goals beside it answer as before."""
+"""The goal field of paths.PathFinder (a frontier search past its budget walks down the steps
+to the nearest goal, or the cells on shortest paths within a small slack, instead of building
+a tree) answers exactly what the plain-Python reference paths.search answers: goals, order,
+distances, approach cells and paths, ties included, and so do the searches beside it."""
 
 from __future__ import annotations
 
@@ -38,9 +38,10 @@ def _frontier(cells: bytearray, graph) -> set[int]:
     }
 
 
+@pytest.mark.parametrize("cone_budget", [5, 256])  # past it a tree answers
 @pytest.mark.parametrize("budget", [0, 8])
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
-def test_field_searches_equal_reference_searches(seed, budget):
+def test_field_searches_equal_reference_searches(seed, budget, cone_budget):
     rng = np.random.default_rng(seed)
     size = 41
     graph = grid_graph((size, size))
@@ -49,6 +50,7 @@ def test_field_searches_equal_reference_searches(seed, budget):
     excluded = set(int(x) for x in rng.choice(sorted(goals), 5, replace=False))
     starts = [int(x) for x in rng.choice(graph.size, 40, replace=False)]  # some not free
     finder = PathFinder(graph, cells, FREE, budget=budget)
+    finder.cone_budget = cone_budget
     key = ("map", len(excluded))
     cut_offs = [(1, -1, -1), (1, 3, -1), (1, -1, 6), (0, 2, -1), (16, 8, -1), (3, 0, 40)]
     for start in starts:
