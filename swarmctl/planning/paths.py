@@ -311,6 +311,7 @@ class PathFinder:
         self._exhausted: Hashable = None  # goals_key of the last search out of budget
         self._wide: Hashable = None  # goals_key under which a walk ran out of cone_budget
         self._goal_cells: tuple[Hashable, np.ndarray] = (None, np.zeros(0, dtype=np.int64))
+        self._box: tuple[Hashable, int, int, int, int] = (None, 0, 0, 0, 0)  # goals' rows, cols
 
     def changed(self, cells: Sequence[int]) -> None:
         """The bytes of ``cells`` changed: cached trees, fields and those cells' moves are
@@ -420,22 +421,27 @@ class PathFinder:
         self, goals_key: Hashable, sources: Sequence[int], goals: Set[int], excluded: Set[int]
     ) -> int:
         """A lower bound on the steps from the one source to every goal, the Chebyshev distance
-        less one (a goal is offered from a cell next to it), once a Python search of these
-        goals ran out of budget (0 otherwise: not worth computing). From ``FAR_STEPS`` on the
+        to the goals' bounding box less one (a goal is offered from a cell next to it; the box,
+        once per key, costs a search nothing, where the nearest goal's own distance cost 10 us
+        over a large frontier), once a Python search of these goals ran out of budget (0
+        otherwise: not worth computing). From ``FAR_STEPS`` on the
         Python search is skipped, as it would most likely run out too: counted over the
         searches for several goals of random, cme, minpos and uce on both bench_decision maps
-        (1400 joint steps), of the Python searches that far 271 of 373 ran out on the maze,
-        318 of 331 on the roadmap. Below it, a search that ran out met walls, not distance.
-        The answers are the same either way, only their cost differs."""
+        (1400 joint steps), of the Python searches whose nearest goal was that far by
+        Chebyshev distance 271 of 373 ran out on the maze, 318 of 331 on the roadmap (the box
+        is never farther, so it skips some of those). Below it, a search that ran out met
+        walls, not distance. The answers are the same either way, only their cost differs."""
         if goals_key is None or goals_key != self._exhausted or len(sources) != 1:
             return 0
-        wanted = self._wanted(goals_key, goals, excluded)
-        if not wanted.size:
-            return 0
-        cols = self.graph.shape[1]
-        r, c = divmod(sources[0], cols)
-        gr, gc = np.divmod(wanted, cols)
-        return int(np.maximum(np.abs(gr - r), np.abs(gc - c)).min()) - 1
+        if self._box[0] != goals_key:
+            wanted = self._wanted(goals_key, goals, excluded)
+            if not wanted.size:
+                return 0
+            gr, gc = np.divmod(wanted, self.graph.shape[1])
+            self._box = (goals_key, int(gr.min()), int(gr.max()), int(gc.min()), int(gc.max()))
+        _, r0, r1, c0, c1 = self._box
+        r, c = divmod(sources[0], self.graph.shape[1])
+        return max(r0 - r, r - r1, c0 - c, c - c1) - 1
 
     def _down_field(
         self,
