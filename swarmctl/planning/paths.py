@@ -381,7 +381,11 @@ class PathFinder:
         several = single and not nearest and 0 <= slack <= self.field_slack
         if (nearest or several and self._wide != goals_key) and self._field_of(goals_key):
             return self._down_field(sources[0], *args)
-        if self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS:
+        # the first test spares most searches a call: no search of this key ran out yet
+        if (
+            goals_key != self._exhausted
+            or self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS
+        ):
             result = search(
                 self.graph,
                 self.cells,
