@@ -12,7 +12,7 @@ stays small and switches to the compiled tree otherwise, caching trees until the
 
 from __future__ import annotations
 
-from collections.abc import Container, Mapping, Sequence, Set
+from collections.abc import Container, Hashable, Mapping, Sequence, Set
 from functools import lru_cache
 
 import numpy as np
@@ -21,6 +21,8 @@ from swarmctl.planning.compiled import CompiledGrid, Tree, nearest_goals
 from swarmctl.wire.grid import ACTIONS, Cell
 
 UNREACHABLE = -1
+#: steps of a goal field where no goal is reachable (more than any path of a map)
+_FAR = 1 << 30
 
 
 def distance_field(passable: np.ndarray, sources: list[Cell] | tuple[Cell, ...]) -> np.ndarray:
@@ -123,6 +125,19 @@ class SearchResult:
 Adjacency = list["tuple[int, ...] | None"]
 
 
+def allowed_from(
+    moves: tuple[tuple[int, int, int], ...], passable: bytearray | bytes, free_value: int
+) -> tuple[int, ...]:
+    """The cells of ``moves`` (one cell's ``GridGraph.moves``) a move may enter: free, and for
+    a diagonal both side cells free (no corner cut)."""
+    return tuple(
+        v
+        for v, a, b in moves
+        if passable[v] == free_value
+        and (a < 0 or (passable[a] == free_value and passable[b] == free_value))
+    )
+
+
 def search(
     graph: GridGraph,
     passable: bytearray | bytes,
@@ -136,6 +151,8 @@ def search(
     slack: int = -1,
     budget: int = -1,
     adjacency: Adjacency | None = None,
+    ahead: Sequence[int] | None = None,
+    within: int = -1,
 ) -> SearchResult | None:
     """Breadth-first search over cells whose ``passable`` byte equals ``free_value``.
 
@@ -148,6 +165,12 @@ def search(
     goal found. With ``budget >= 0`` the search gives up (None) before expanding more cells.
     ``adjacency`` caches the allowed moves of expanded cells across calls (the caller resets
     the entries of cells whose moves a map change may have altered); it is filled as needed.
+    With ``ahead`` (per cell, the steps from it to the nearest cell offering a goal: see
+    :meth:`PathFinder.search`) a cell at distance ``d`` is entered only if ``d + ahead[cell]
+    <= within``: the cells on no shortest path to a goal within ``within`` are skipped. They
+    are never the parent of a cell kept (a parent on a shortest path to a kept cell is on a
+    shortest path to its goal too), so the goals within ``within``, their order and their
+    paths are unchanged.
 
     The loop is the planners' hottest: a layer is cut to what the budget allows up front,
     and a cell's edge neighbours are tested against ``goals`` in one ``isdisjoint`` call
@@ -187,21 +210,56 @@ def search(
                             max_dist = bound if max_dist < 0 else min(max_dist, bound)
             near = adjacency[u]
             if near is None:
-                near = adjacency[u] = tuple(
-                    v
-                    for v, a, b in moves[u]
-                    if passable[v] == free_value
-                    and (a < 0 or (passable[a] == free_value and passable[b] == free_value))
-                )
+                near = adjacency[u] = allowed_from(moves[u], passable, free_value)
             for v in near:
                 if v not in parent and v not in avoid:
                     parent[v] = u
                     nxt.append(v)
         if out_of_budget:
             return None
+        if ahead is not None:
+            limit = within - du - 1
+            nxt = [v for v in nxt if ahead[v] <= limit]
         layer = nxt
         du += 1
     return result
+
+
+def descend(
+    graph: GridGraph,
+    passable: bytearray | bytes,
+    free_value: int,
+    adjacency: Adjacency,
+    ahead: Sequence[int],
+    start: int,
+    first: int,
+    goals: Set[int],
+    excluded: Container[int],
+) -> SearchResult:
+    """The first goal :func:`search` from ``start`` alone finds, in ``first`` steps, and its
+    path, walked down ``ahead`` (the steps from each cell to the nearest cell offering a goal).
+
+    A BFS orders a layer by the order of the cells' parents, then by action: the first cell of
+    a layer is the one whose shortest path has the smallest action sequence. So the first goal
+    offered is offered from the end of the smallest sequence leading to a cell offering one in
+    ``first`` steps, and that sequence takes at each cell the first allowed move down ``ahead``:
+    ``first`` steps of eight moves instead of a search of everything nearer. ``adjacency`` is
+    :func:`search`'s cache of allowed moves."""
+    parent = {start: -1}
+    moves = graph.moves
+    u, need = start, first
+    while need > 0:
+        need -= 1
+        near = adjacency[u]
+        if near is None:
+            near = adjacency[u] = allowed_from(moves[u], passable, free_value)
+        for v in near:
+            if ahead[v] == need:
+                break
+        parent[v] = u
+        u = v
+    g = next(g for g in graph.faces[u] if g in goals and g not in excluded)
+    return SearchResult([(g, first, u)], parent, -1)
 
 
 class PathFinder:
@@ -213,9 +271,30 @@ class PathFinder:
     the compiled BFS of the whole reachable map answers, and its tree is kept for later
     searches from the same sources until :meth:`changed` is called (the other planners' and
     UAVs' searches of one joint step reuse it), at most ``max_trees`` of them (oldest dropped).
+
+    A search for the nearest goal alone from one source that names its goals by a
+    ``goals_key`` (nearest-frontier's and iql's frontier searches) instead takes, past the
+    budget, the goals' distance field: one compiled BFS from every cell offering a goal,
+    shared by every such search until the key or the map changes, down which
+    :func:`descend` walks in as many steps as the goal is far. When several UAVs retarget to
+    far frontiers in one joint step they share that one BFS instead of a tree each.
+
+    A search for several goals within a small slack (random's 2, up to ``field_slack``)
+    takes the field too when its goals were near by Chebyshev distance but walls made it run
+    out of budget: it then walks only the cells within the slack of a shortest path to them,
+    few in corridors. In the open, shortest paths on the 8-connected grid are many and that
+    walk can cost more than a tree: there (far goals), with a larger slack, and for the rest
+    of a key under which such a walk ran out of ``cone_budget``, trees answer.
     """
 
     max_trees = 16
+    #: a goal this many steps away is searched in compiled code at once, once a Python search
+    #: of the same goals ran out of budget (see _chebyshev)
+    FAR_STEPS = 16
+    #: the largest slack of a search for several goals that may walk down the goal field
+    field_slack = 2
+    #: cells such a walk may expand before a tree answers instead
+    cone_budget = 256
 
     def __init__(
         self, graph: GridGraph, cells: bytearray, free_value: int, budget: int = 128
@@ -228,10 +307,17 @@ class PathFinder:
         self._stale: list[int] | None = None  # cells changed since written (None: rewrite all)
         self._trees: dict[tuple[tuple[int, ...], frozenset[int]], Tree] = {}
         self._adjacency: Adjacency = [None] * graph.size
+        self._field: tuple[Hashable, memoryview] | None = None  # (goals_key, steps to a goal)
+        self._exhausted: Hashable = None  # goals_key of the last search out of budget
+        self._wide: Hashable = None  # goals_key under which a walk ran out of cone_budget
+        self._goal_cells: tuple[Hashable, np.ndarray] = (None, np.zeros(0, dtype=np.int64))
+        self._box: tuple[Hashable, int, int, int, int] = (None, 0, 0, 0, 0)  # goals' rows, cols
 
     def changed(self, cells: Sequence[int]) -> None:
-        """The bytes of ``cells`` changed: cached trees and those cells' moves are stale."""
+        """The bytes of ``cells`` changed: cached trees, fields and those cells' moves are
+        stale."""
         self._trees.clear()
+        self._field = None
         adjacency = self._adjacency
         moves = self.graph.moves
         for x in cells:  # the moves into x, or past x as a side cell, start at x or next to it
@@ -254,15 +340,52 @@ class PathFinder:
         excluded: Set[int] = frozenset(),
         max_dist: int = -1,
         slack: int = -1,
+        goals_key: Hashable = None,
     ) -> SearchResult:
-        """:func:`search` with these arguments on the current map (see the class docstring)."""
+        """:func:`search` with these arguments on the current map (see the class docstring).
+
+        ``goals_key``, when given, must change whenever ``goals - excluded`` or the map may
+        have (the belief's :attr:`~swarmctl.planning.belief.BeliefMap.frontier_key`)."""
         key = (tuple(sources), frozenset(avoid))
         tree = self._trees.get(key)
         walks_all = max_goals <= 0 and max_dist < 0 and slack < 0  # no cut-off: the whole map
         if tree is None and walks_all:
             tree = self._tree(key)
         if tree is None:
-            args = (goals, max_goals, avoid, excluded, max_dist, slack)
+            result = self._without_tree(
+                goals_key, sources, goals, max_goals, avoid, excluded, max_dist, slack
+            )
+            if result is not None:
+                return result
+            tree = self._tree(key)
+        wanted = self._wanted(goals_key, goals, excluded)
+        found = nearest_goals(tree, self._grid.faces, wanted, max_goals, max_dist, slack)
+        return SearchResult(found, tree, -1)
+
+    def _without_tree(
+        self,
+        goals_key: Hashable,
+        sources: Sequence[int],
+        goals: Set[int],
+        max_goals: int,
+        avoid: Set[int],
+        excluded: Set[int],
+        max_dist: int,
+        slack: int,
+    ) -> SearchResult | None:
+        """The answer of the Python search, or of one down the goal field, or None (a tree
+        answers): which of them runs is the class docstring's."""
+        args = (goals, max_goals, avoid, excluded, max_dist, slack)
+        single = goals_key is not None and len(sources) == 1 and not avoid
+        nearest = single and max_goals == 1
+        several = single and not nearest and 0 <= slack <= self.field_slack
+        if (nearest or several and self._wide != goals_key) and self._field_of(goals_key):
+            return self._down_field(sources[0], *args)
+        # the first test spares most searches a call: no search of this key ran out yet
+        if (
+            goals_key != self._exhausted
+            or self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS
+        ):
             result = search(
                 self.graph,
                 self.cells,
@@ -274,12 +397,131 @@ class PathFinder:
             )
             if result is not None:
                 return result
-            tree = self._tree(key)
-        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
-        found = nearest_goals(tree, self._grid.faces, wanted, max_goals, max_dist, slack)
-        return SearchResult(found, tree, -1)
+            if goals_key is not None:
+                self._exhausted = goals_key
+        if nearest or (
+            several
+            and self._wide != goals_key
+            and self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS
+        ):
+            self._field = (goals_key, self._goal_field(goals_key, goals, excluded))
+            return self._down_field(sources[0], *args)
+        return None
 
-    def _tree(self, key: tuple[tuple[int, ...], frozenset[int]]) -> Tree:
+    def _field_of(self, goals_key: Hashable) -> bool:
+        return self._field is not None and self._field[0] == goals_key
+
+    def _wanted(self, goals_key: Hashable, goals: Set[int], excluded: Set[int]) -> np.ndarray:
+        """``goals - excluded`` as an array, kept per ``goals_key`` (the UAVs of a joint step
+        search the same frontier)."""
+        if goals_key is not None and self._goal_cells[0] == goals_key:
+            return self._goal_cells[1]
+        wanted = np.fromiter(goals - excluded if excluded else goals, dtype=np.int64)
+        if goals_key is not None:
+            self._goal_cells = (goals_key, wanted)
+        return wanted
+
+    def _chebyshev(
+        self, goals_key: Hashable, sources: Sequence[int], goals: Set[int], excluded: Set[int]
+    ) -> int:
+        """A lower bound on the steps from the one source to every goal, the Chebyshev distance
+        to the goals' bounding box less one (a goal is offered from a cell next to it; the box,
+        once per key, costs a search nothing, where the nearest goal's own distance cost 10 us
+        over a large frontier), once a Python search of these goals ran out of budget (0
+        otherwise: not worth computing). From ``FAR_STEPS`` on the
+        Python search is skipped, as it would most likely run out too: counted over the
+        searches for several goals of random, cme, minpos and uce on both bench_decision maps
+        (1400 joint steps), of the Python searches whose nearest goal was that far by
+        Chebyshev distance 271 of 373 ran out on the maze, 318 of 331 on the roadmap (the box
+        is never farther, so it skips some of those). Below it, a search that ran out met
+        walls, not distance. The answers are the same either way, only their cost differs."""
+        if goals_key is None or goals_key != self._exhausted or len(sources) != 1:
+            return 0
+        if self._box[0] != goals_key:
+            wanted = self._wanted(goals_key, goals, excluded)
+            if not wanted.size:
+                return 0
+            gr, gc = np.divmod(wanted, self.graph.shape[1])
+            self._box = (goals_key, int(gr.min()), int(gr.max()), int(gc.min()), int(gc.max()))
+        _, r0, r1, c0, c1 = self._box
+        r, c = divmod(sources[0], self.graph.shape[1])
+        return max(r0 - r, r - r1, c0 - c, c - c1) - 1
+
+    def _down_field(
+        self,
+        start: int,
+        goals: Set[int],
+        max_goals: int,
+        avoid: Set[int],
+        excluded: Set[int],
+        max_dist: int,
+        slack: int,
+    ) -> SearchResult | None:
+        """The search from ``start`` down the current goal field: the nearest goal walked
+        down it, or several found by a search kept to the shortest paths within the slack,
+        which gives up (None) past ``cone_budget`` cells (a tree answers then, and the later
+        searches of the key as without a field)."""
+        ahead = self._field[1]
+        adjacency, cells, free_value = self._adjacency, self.cells, self.free_value
+        near = adjacency[start]
+        if near is None:
+            near = adjacency[start] = allowed_from(self.graph.moves[start], cells, free_value)
+        if any(g in goals and g not in excluded for g in self.graph.faces[start]):
+            first = 0  # the start offers a goal itself
+        else:
+            first = 1 + min((ahead[v] for v in near), default=_FAR)
+        bound = first if max_goals == 1 else first + slack
+        if max_dist >= 0:
+            bound = min(bound, max_dist)
+        if first >= _FAR or bound < first:
+            return SearchResult([], {start: -1}, -1)
+        if max_goals == 1:
+            return descend(
+                self.graph, cells, free_value, adjacency, ahead, start, first, goals, excluded
+            )
+        found = search(
+            self.graph,
+            cells,
+            free_value,
+            [start],
+            goals,
+            max_goals,
+            avoid,
+            excluded,
+            max_dist,
+            slack,
+            budget=self.cone_budget,
+            adjacency=adjacency,
+            ahead=ahead,
+            within=bound,
+        )
+        if found is None:
+            self._wide = self._field[0]
+        return found
+
+    def _goal_field(
+        self, goals_key: Hashable, goals: Set[int], excluded: Set[int]
+    ) -> memoryview:
+        """Per cell, the steps from it to the nearest free cell bordering a goal (``_FAR``
+        where none is reachable): one compiled BFS from all those cells (moves can be undone
+        between free cells, so steps to them are steps from them)."""
+        grid = self._written_grid()
+        n = self.graph.size
+        rows, cols = self.graph.shape
+        wanted = self._wanted(goals_key, goals, excluded)
+        r, c = np.divmod(wanted, cols)  # the goals' edge neighbours, without a table to read
+        faces = np.concatenate(
+            [wanted[r > 0] - cols, wanted[c < cols - 1] + 1, wanted[r < rows - 1] + cols]
+            + [wanted[c > 0] - 1]
+        )
+        free = np.frombuffer(self.cells, dtype=np.uint8)[faces] == self.free_value
+        tree = grid.tree(faces[free])  # a cell bordering two goals is a source twice: harmless
+        field = np.full(n, _FAR, dtype=np.int32)
+        field[tree.order] = tree.distances(np.arange(tree.order.size))
+        return memoryview(field)
+
+    def _written_grid(self) -> CompiledGrid:
+        """The compiled grid, its slots rewritten for the map's current bytes."""
         if self._grid is None:
             self._grid = CompiledGrid(self.graph.shape)
         grid = self._grid
@@ -290,7 +532,10 @@ class PathFinder:
             else:
                 grid.update(passable, np.array(self._stale, dtype=np.int64))
             self._stale = []
-        tree = grid.tree(key[0], key[1])
+        return grid
+
+    def _tree(self, key: tuple[tuple[int, ...], frozenset[int]]) -> Tree:
+        tree = self._written_grid().tree(key[0], key[1])
         if len(self._trees) >= self.max_trees:  # the map may stay unchanged for long: bound it
             del self._trees[next(iter(self._trees))]
         self._trees[key] = tree
