@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Container, Hashable, Mapping, Sequence, Set
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -262,6 +263,17 @@ def descend(
     return SearchResult([(g, first, u)], parent, -1)
 
 
+class _Query(NamedTuple):
+    """One search's goals and cut-offs, in :func:`search`'s argument order."""
+
+    goals: Set[int]
+    max_goals: int
+    avoid: Set[int]
+    excluded: Set[int]
+    max_dist: int
+    slack: int
+
+
 class PathFinder:
     """Nearest-goal searches on a byte map that changes over time (the belief).
 
@@ -352,9 +364,8 @@ class PathFinder:
         if tree is None and walks_all:
             tree = self._tree(key)
         if tree is None:
-            result = self._without_tree(
-                goals_key, sources, goals, max_goals, avoid, excluded, max_dist, slack
-            )
+            query = _Query(goals, max_goals, avoid, excluded, max_dist, slack)
+            result = self._without_tree(goals_key, sources, query)
             if result is not None:
                 return result
             tree = self._tree(key)
@@ -363,24 +374,16 @@ class PathFinder:
         return SearchResult(found, tree, -1)
 
     def _without_tree(
-        self,
-        goals_key: Hashable,
-        sources: Sequence[int],
-        goals: Set[int],
-        max_goals: int,
-        avoid: Set[int],
-        excluded: Set[int],
-        max_dist: int,
-        slack: int,
+        self, goals_key: Hashable, sources: Sequence[int], query: _Query
     ) -> SearchResult | None:
         """The answer of the Python search, or of one down the goal field, or None (a tree
         answers): which of them runs is the class docstring's."""
-        args = (goals, max_goals, avoid, excluded, max_dist, slack)
+        goals, max_goals, avoid, excluded, _, slack = query
         single = goals_key is not None and len(sources) == 1 and not avoid
         nearest = single and max_goals == 1
         several = single and not nearest and 0 <= slack <= self.field_slack
         if (nearest or several and self._wide != goals_key) and self._field_of(goals_key):
-            return self._down_field(sources[0], *args)
+            return self._down_field(sources[0], query)
         # the first test spares most searches a call: no search of this key ran out yet
         if (
             goals_key != self._exhausted
@@ -391,7 +394,7 @@ class PathFinder:
                 self.cells,
                 self.free_value,
                 sources,
-                *args,
+                *query,
                 budget=self.budget,
                 adjacency=self._adjacency,
             )
@@ -405,7 +408,7 @@ class PathFinder:
             and self._chebyshev(goals_key, sources, goals, excluded) < self.FAR_STEPS
         ):
             self._field = (goals_key, self._goal_field(goals_key, goals, excluded))
-            return self._down_field(sources[0], *args)
+            return self._down_field(sources[0], query)
         return None
 
     def _field_of(self, goals_key: Hashable) -> bool:
@@ -447,20 +450,12 @@ class PathFinder:
         r, c = divmod(sources[0], self.graph.shape[1])
         return max(r0 - r, r - r1, c0 - c, c - c1) - 1
 
-    def _down_field(
-        self,
-        start: int,
-        goals: Set[int],
-        max_goals: int,
-        avoid: Set[int],
-        excluded: Set[int],
-        max_dist: int,
-        slack: int,
-    ) -> SearchResult | None:
+    def _down_field(self, start: int, query: _Query) -> SearchResult | None:
         """The search from ``start`` down the current goal field: the nearest goal walked
         down it, or several found by a search kept to the shortest paths within the slack,
         which gives up (None) past ``cone_budget`` cells (a tree answers then, and the later
         searches of the key as without a field)."""
+        goals, max_goals, avoid, excluded, max_dist, slack = query
         ahead = self._field[1]
         adjacency, cells, free_value = self._adjacency, self.cells, self.free_value
         near = adjacency[start]
